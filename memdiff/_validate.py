@@ -1,0 +1,100 @@
+"""Argument checks shared by the public API.
+
+Every check raises :class:`ValueError` (or :class:`TypeError` for a value that
+is not a number at all) whose message names the argument, the value it got and
+the allowed range, e.g. ``"dt must be a finite number > 0, got -0.1"``.
+Checks are plain code, never ``assert`` or ``if __debug__``, so they survive
+``python -O``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+__all__ = [
+    "real_scalar",
+    "positive",
+    "nonnegative",
+    "in_interval",
+    "positive_int",
+    "real_array",
+]
+
+
+def real_scalar(name: str, value) -> float:
+    """Return ``value`` as a finite float, or raise naming ``name``."""
+    return _real_or_raise(name, value, "")
+
+
+def positive(name: str, value) -> float:
+    """A finite float ``> 0``."""
+    v = _real_or_raise(name, value, " > 0")
+    if not v > 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return v
+
+
+def nonnegative(name: str, value) -> float:
+    """A finite float ``>= 0``."""
+    v = _real_or_raise(name, value, " >= 0")
+    if not v >= 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
+
+
+def in_interval(name: str, value, lo: float, hi: float, *, closed: str = "neither") -> float:
+    """A finite float in the interval (lo, hi); ``closed`` is 'neither', 'left', 'right' or 'both'."""
+    left = "[" if closed in ("left", "both") else "("
+    right = "]" if closed in ("right", "both") else ")"
+    rng = f"in {left}{lo:g}, {hi:g}{right}"
+    v = _real_or_raise(name, value, " " + rng)
+    ok_lo = v >= lo if left == "[" else v > lo
+    ok_hi = v <= hi if right == "]" else v < hi
+    if not (ok_lo and ok_hi):
+        raise ValueError(f"{name} must be a finite number {rng}, got {value!r}")
+    return v
+
+
+def positive_int(name: str, value, *, minimum: int = 1) -> int:
+    """An integer ``>= minimum`` (bools and non-integral floats are refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iu":
+            value = value.item()
+        else:
+            raise TypeError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def real_array(name: str, value, *, ndim: tuple[int, ...] | None = None) -> np.ndarray:
+    """A float64 array with only finite entries; ``ndim`` restricts the dimensions allowed."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be an array of real numbers, got {value!r}") from None
+    if ndim is not None and arr.ndim not in ndim:
+        allowed = " or ".join(str(d) for d in ndim)
+        raise ValueError(f"{name} must have {allowed} dimension(s), got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError(f"{name} must not be empty, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = arr[~np.isfinite(arr)].ravel()[0]
+        raise ValueError(f"{name} must contain only finite values, got {bad!r} in it")
+    return arr
+
+
+def _real_or_raise(name: str, value, rng: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.ndarray)):
+        raise TypeError(f"{name} must be a real number{rng}, got {value!r}")
+    if isinstance(value, np.ndarray):
+        if value.ndim != 0 or not np.isrealobj(value):
+            raise TypeError(f"{name} must be a real number{rng}, got {value!r}")
+        value = value.item()
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite number{rng}, got {value!r}")
+    return v
