@@ -169,6 +169,19 @@ def test_paper_and_consistent_solutions_differ_as_documented():
     assert jump(lambda Z: cons(Z).cnd, 1e-4) > 0.9 * cnd_jump
 
 
+@pytest.mark.parametrize("Da", [1e-6, 5e-3, 5e-2, 0.7])
+def test_gamma_zero_is_the_bed_species(Da):
+    """The printed form with γ = 0 is exactly β c_nd of the two-species band: both solve
+    Eq. coeff_ode with a'(0) = 0. So Eq. an_t (γ = Da) is β c_nd up to O(Da)."""
+    beta = BETA_1_9
+    x = (np.arange(0, 50) * np.pi) ** 2
+    T = np.array([[1e-5], [0.01], [0.3], [3.0]])
+    _, b = exact.two_species_modes(x, T, 1.0, 1.0 / beta, beta=beta, Da=Da)
+    np.testing.assert_allclose(exact.paper_modes(x, T, beta=beta, Da=Da, gamma=0.0), beta * b, rtol=1e-12, atol=1e-300)
+    gap = np.abs(exact.paper_modes(x, T, beta=beta, Da=Da) - beta * b).max()
+    assert gap < 2 * Da
+
+
 # --- Fickian and fractional ---------------------------------------------------------
 
 
