@@ -1,0 +1,28 @@
+"""Every figure and experiment script runs, as a user would run it (subprocess, MPLBACKEND=agg)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(script: Path, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="agg")
+    return subprocess.run([sys.executable, str(script), *args], capture_output=True, text=True, env=env, cwd=ROOT)
+
+
+def test_exact_comparison_figure(tmp_path):
+    r = _run(ROOT / "paper_figs" / "exact_comparison.py", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "exact_comparison.png").stat().st_size > 10_000
+    numbers = json.loads((tmp_path / "exact_comparison.json").read_text())
+    for Da in ("Da=0.005", "Da=0.05"):
+        assert numbers[Da]["max rel. diff, consistent a_n vs expm (n=1..10, T=0.01,0.1)"] < 1e-12
+        assert numbers[Da]["max rel. diff, printed a_n vs expm (n=1..10, T=0.01,0.1)"] > 1.0
