@@ -4,9 +4,27 @@ Fickian, Jeffreys-type (exponential memory) and fractional (power-law memory)
 axial diffusion of grains in a rotating drum, after Christov & Stone.
 """
 
-from . import exact
+from . import exact, kernels, quadrature
+from ._stepping import NonFiniteStateError
 from ._version import __version__
 from .exact import mittag_leffler
+from .grid import Grid
 from .params import TumblerParameters
+from .solution import Solution, TwoSpeciesSolution
+from .solver import solve
+from .two_species import solve_two_species
 
-__all__ = ["TumblerParameters", "__version__", "exact", "mittag_leffler"]
+__all__ = [
+    "Grid",
+    "NonFiniteStateError",
+    "Solution",
+    "TumblerParameters",
+    "TwoSpeciesSolution",
+    "__version__",
+    "exact",
+    "kernels",
+    "mittag_leffler",
+    "quadrature",
+    "solve",
+    "solve_two_species",
+]

@@ -66,3 +66,55 @@ def heat_band_images(Z, T, D, ell, n_images=8):
         c = 2.0 * m
         out += (erf((Z - c + ell) / s) - erf((Z - c - ell) / s)) / (4.0 * ell)
     return out
+
+
+def semi_discrete(c0, n_cells, L, t, mode_factor):
+    """Exact solution of the space-discrete problem on the cell-centred Neumann grid.
+
+    The DCT-II vectors cos(k pi (z_i + L) / (2L)) are exact eigenvectors of the
+    discrete Laplacian with eigenvalues x_k = (2/dz)^2 sin^2(k pi / (2 n_cells));
+    ``mode_factor(x, t)`` maps an eigenvalue (array) and a time to the factor by
+    which a mode's amplitude has changed at t.
+    """
+    from scipy.fft import dct, idct
+
+    dz = 2.0 * L / n_cells
+    k = np.arange(n_cells)
+    x = (2.0 / dz) ** 2 * np.sin(k * np.pi / (2 * n_cells)) ** 2
+    coeff = dct(np.asarray(c0, dtype=float), type=2, norm="ortho")
+    return idct(coeff * mode_factor(x, t), type=2, norm="ortho")
+
+
+def memory_mode_factor(local, weights, rates):
+    """Per-mode factor of a'(t) = -x (local a + sum_m w_m H_m), H_m' = a - r_m H_m, H(0) = 0,
+    by scipy.linalg.expm of the (1+M)x(1+M) system."""
+    from scipy.linalg import expm
+
+    weights = np.atleast_1d(np.asarray(weights, dtype=float))
+    rates = np.atleast_1d(np.asarray(rates, dtype=float))
+    M = weights.size
+
+    def factor(x, t):
+        out = np.empty_like(x)
+        for i, xi in enumerate(x):
+            A = np.zeros((M + 1, M + 1))
+            A[0, 0] = -xi * local
+            A[0, 1:] = -xi * weights
+            A[1:, 0] = 1.0
+            A[1:, 1:] = -np.diag(rates)
+            out[i] = expm(A * t)[0, 0]
+        return out
+
+    return factor
+
+
+def ml_mode_factor(alpha, D_alpha):
+    """E_alpha(-D_alpha x t^alpha) (pymittagleffler, itself checked against mpmath)."""
+    import pymittagleffler
+
+    return lambda x, t: pymittagleffler.mittag_leffler(-D_alpha * x * t**alpha, alpha, 1.0).real
+
+
+def observed_order(h, err):
+    """Least-squares slope of log(err) against log(h)."""
+    return float(np.polyfit(np.log(h), np.log(err), 1)[0])

@@ -1,0 +1,124 @@
+"""The time loop, written once: step counts, save points, chunks, progress, errors.
+
+The compiled loops (:mod:`memdiff._numba`) advance a chunk of steps; this module
+decides the chunks (save points, progress ticks, source-buffer size), copies the
+saved states and turns a loop's status into an exception.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.polynomial.legendre import leggauss
+
+from . import _numba, _validate
+from .grid import Grid
+
+# Which implementation of the loops runs: the compiled one, or its NumPy twin (tests).
+LOOPS = _numba
+
+OK = _numba.OK
+MAX_DEFAULT_SAVES = 1001
+_SOURCE_BUFFER = 1 << 22  # floats of source step-integrals held at once
+_GAUSS3 = leggauss(3)
+
+
+class NonFiniteStateError(FloatingPointError):
+    """The state became non-finite; ``step`` and ``t`` say where."""
+
+    def __init__(self, step: int, t: float):
+        super().__init__(f"the solution became non-finite at step {step} (t = {t:.6g})")
+        self.step = step
+        self.t = t
+
+
+def step_count(t_final, dt) -> tuple[float, int, float]:
+    """Validate; return ``(t_final, n_steps, dt_used)`` with ``dt_used = t_final / n_steps <= dt``."""
+    t_final = _validate.positive("t_final", t_final)
+    dt = _validate.positive("dt", dt)
+    ratio = t_final / dt
+    n_steps = max(1, math.ceil(ratio - 1e-9 * ratio))
+    return t_final, n_steps, t_final / n_steps
+
+
+def save_steps(save_at, t_final: float, n_steps: int, dt: float) -> np.ndarray:
+    """Step indices to save, sorted and unique; requested times snap to the nearest step."""
+    if save_at is None:
+        if n_steps + 1 <= MAX_DEFAULT_SAVES:
+            return np.arange(n_steps + 1)
+        return np.unique(np.round(np.linspace(0, n_steps, MAX_DEFAULT_SAVES)).astype(np.int64))
+    t = _validate.real_array("save_at", save_at, ndim=(0, 1)).ravel()
+    tol = 1e-12 * t_final
+    bad = (t < -tol) | (t > t_final + tol)
+    if np.any(bad):
+        raise ValueError(f"save_at must lie in [0, t_final] = [0, {t_final:g}], got {t[bad][0]!r}")
+    return np.unique(np.clip(np.round(t / dt), 0, n_steps).astype(np.int64))
+
+
+def initial_field(name: str, c0, grid: Grid) -> np.ndarray:
+    """Cell values from an array or a callable of z; checked for shape and finiteness."""
+    if callable(c0):
+        c0 = c0(grid.z.copy())
+    arr = _validate.real_array(name, c0)
+    if arr.shape != (grid.n_cells,):
+        raise ValueError(f"{name} must have shape ({grid.n_cells},) to match the grid, got {arr.shape}")
+    return arr.astype(float, copy=True)
+
+
+def source_integrals(source: Callable, grid: Grid, dt: float, n0: int, n1: int) -> np.ndarray:
+    """Step integrals :math:`\\int_{t_{n-1}}^{t_n} s(t, z_i)\\,dt` for steps n0+1 .. n1 (3-point Gauss)."""
+    x, w = _GAUSS3
+    t = (np.arange(n0, n1)[:, None] + 0.5 * (x[None, :] + 1.0)) * dt
+    vals = np.asarray(source(t.reshape(-1, 1), grid.z[None, :]), dtype=float)
+    vals = np.broadcast_to(vals, (t.size, grid.n_cells)).reshape(n1 - n0, 3, grid.n_cells)
+    return 0.5 * dt * np.einsum("k,mki->mi", w, vals)
+
+
+def run(advance: Callable[[int, int, np.ndarray], int], state: Callable[[], tuple], grid: Grid,
+        n_steps: int, dt: float, saves: np.ndarray, *, source=None, progress=False):
+    """Drive ``advance(n0, n1, source_chunk) -> status`` through all steps.
+
+    Returns ``(snapshots, wall_time)`` with one copy of ``state()`` per saved step.
+    """
+    if source is not None and not callable(source):
+        raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
+    bar = _progress_bar(progress, n_steps)
+    tick = max(1, n_steps // 200) if bar is not None else n_steps
+    max_chunk = max(1, _SOURCE_BUFFER // grid.n_cells) if source is not None else n_steps
+    snapshots = []
+    empty = np.zeros((0, grid.n_cells))
+    save_set = iter(saves.tolist())
+    next_save = next(save_set, None)
+    n = 0
+    start = time.perf_counter()
+    try:
+        if next_save == 0:
+            snapshots.append(state())
+            next_save = next(save_set, None)
+        while n < n_steps:
+            stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
+            chunk = empty if source is None else source_integrals(source, grid, dt, n, stop)
+            status = advance(n, stop, chunk)
+            if status != OK:
+                raise NonFiniteStateError(int(status), status * dt)
+            n = stop
+            if bar is not None:
+                bar.update(stop - bar.n)
+            if n == next_save:
+                snapshots.append(state())
+                next_save = next(save_set, None)
+    finally:
+        if bar is not None:
+            bar.close()
+    return snapshots, time.perf_counter() - start
+
+
+def _progress_bar(progress, n_steps):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=n_steps, unit="step", desc="memdiff", dynamic_ncols=True)

@@ -1,0 +1,67 @@
+"""Uniform cell-centred finite-volume grid on [-L, L] with no-flux walls."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate
+
+__all__ = ["Grid"]
+
+
+@dataclass(frozen=True)
+class Grid:
+    r"""``n_cells`` equal cells on :math:`[-L, L]`.
+
+    Attributes
+    ----------
+    n_cells : int
+        Number of cells (>= 2).
+    L : float
+        Half-length (> 0).
+    dz : float
+        Cell width ``2 L / n_cells``.
+    z : ndarray, shape (n_cells,)
+        Cell centres.
+    edges : ndarray, shape (n_cells + 1,)
+        Cell faces, walls included.
+
+    Notes
+    -----
+    The Neumann modes :math:`\cos(k\pi(z+L)/(2L))`, k = 0 .. n_cells-1, sampled at
+    the centres are exact eigenvectors of the discrete Laplacian with no-flux
+    walls (the DCT-II basis), with eigenvalues :meth:`laplacian_eigenvalues`.
+    Mode k = 2n is :math:`\cos(n\pi z/L)`.
+    """
+
+    n_cells: int
+    L: float = 1.0
+    dz: float = field(init=False, repr=False)
+    z: np.ndarray = field(init=False, repr=False, compare=False)
+    edges: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n = _validate.positive_int("n_cells", self.n_cells, minimum=2)
+        L = _validate.positive("L", self.L)
+        object.__setattr__(self, "n_cells", n)
+        object.__setattr__(self, "L", L)
+        dz = 2.0 * L / n
+        edges = np.linspace(-L, L, n + 1)
+        z = -L + (np.arange(n) + 0.5) * dz
+        z.setflags(write=False)
+        edges.setflags(write=False)
+        object.__setattr__(self, "dz", dz)
+        object.__setattr__(self, "z", z)
+        object.__setattr__(self, "edges", edges)
+
+    def laplacian_eigenvalues(self) -> np.ndarray:
+        r"""Eigenvalues :math:`x_k = (2/\Delta z)^2\sin^2(k\pi\Delta z/(4L))` of :math:`-\partial_z^2`
+        (discrete, Neumann) for the DCT-II modes k = 0 .. n_cells-1."""
+        k = np.arange(self.n_cells)
+        return (2.0 / self.dz) ** 2 * np.sin(k * np.pi * self.dz / (4.0 * self.L)) ** 2
+
+    def integrate(self, c) -> np.ndarray:
+        """``sum_i c[..., i] dz``: the total mass of cell values (last axis = cells)."""
+        return np.asarray(c).sum(axis=-1) * self.dz

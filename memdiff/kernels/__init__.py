@@ -1,0 +1,20 @@
+"""Memory kernels: :class:`MemoryKernel`, the built-ins :class:`Fickian`,
+:class:`Jeffreys`, :class:`PowerLaw`, and the registry (:func:`get`,
+:func:`available`, :func:`register`, entry-point group ``memdiff.kernels``)."""
+
+from .base import ExponentialSum, MemoryKernel, RiemannLiouville
+from .registry import ENTRY_POINT_GROUP, available, get, register
+from .builtin import Fickian, Jeffreys, PowerLaw  # noqa: E402  (registers the built-ins)
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "ExponentialSum",
+    "Fickian",
+    "Jeffreys",
+    "MemoryKernel",
+    "PowerLaw",
+    "RiemannLiouville",
+    "available",
+    "get",
+    "register",
+]

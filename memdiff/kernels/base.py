@@ -1,0 +1,111 @@
+"""The memory-kernel contract.
+
+A kernel K(t) enters the flux as
+
+.. math:: q(z,t) = -\\int_0^t K(t-t')\\,\\partial_z c(z,t')\\,dt'.
+
+memdiff splits every kernel into a *local* part :math:`2D_\\text{loc}\\delta(t)`
+(half of the delta falls inside [0, t], giving :math:`-D_\\text{loc}\\partial_z c`)
+and a *regular* part :math:`K_\\text{reg}(t)`, t > 0. A kernel may also offer
+
+- an exponential sum :math:`K_\\text{reg}(t) = \\sum_i w_i e^{-a_i t}` (exact,
+  O(1)-memory history: the ``"exponential"`` rule), or
+- a Riemann-Liouville form :math:`q = -D_\\alpha\\,{}_0\\mathcal D_t^{1-\\alpha}\\partial_z c`
+  (the ``"gl"`` and ``"l1"`` rules).
+
+Any kernel whose regular part is integrable at 0 runs through ``"product"``.
+A kernel knows nothing about grids or time steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+__all__ = ["MemoryKernel", "ExponentialSum", "RiemannLiouville"]
+
+
+@dataclass(frozen=True)
+class ExponentialSum:
+    """:math:`\\sum_i w_i e^{-a_i t}` with ``weights`` w_i and ``rates`` a_i >= 0."""
+
+    weights: np.ndarray
+    rates: np.ndarray
+
+    def __post_init__(self) -> None:
+        w = np.atleast_1d(np.asarray(self.weights, dtype=float))
+        a = np.atleast_1d(np.asarray(self.rates, dtype=float))
+        if w.ndim != 1 or w.shape != a.shape:
+            raise ValueError(f"weights and rates must be 1-D of equal length, got shapes {w.shape} and {a.shape}")
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(a))):
+            raise ValueError("weights and rates of an exponential sum must be finite")
+        if np.any(a < 0):
+            raise ValueError(f"rates of an exponential sum must be >= 0, got {a[a < 0][0]!r}")
+        object.__setattr__(self, "weights", w)
+        object.__setattr__(self, "rates", a)
+
+    def __call__(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.exp(-np.multiply.outer(t, self.rates)) @ self.weights
+
+
+@dataclass(frozen=True)
+class RiemannLiouville:
+    """The flux :math:`q = -D_\\alpha\\,{}_0\\mathcal D_t^{1-\\alpha}\\partial_z c` (0 < alpha < 1)."""
+
+    D_alpha: float
+    alpha: float
+
+
+class MemoryKernel(ABC):
+    """Base class of memory kernels. Subclass it, then :func:`memdiff.kernels.register` it.
+
+    Subclasses are usually frozen dataclasses whose fields are the kernel's
+    parameters; :attr:`params` returns them. They implement :meth:`regular`
+    and, where it applies, override :attr:`local_diffusivity`,
+    :meth:`exponential_sum`, :attr:`riemann_liouville` and :attr:`integrable`.
+    """
+
+    #: registry name
+    name: ClassVar[str] = ""
+
+    @property
+    def local_diffusivity(self) -> float:
+        """:math:`D_\\text{loc}` of the local part :math:`2D_\\text{loc}\\delta(t)` (default 0)."""
+        return 0.0
+
+    @abstractmethod
+    def regular(self, t) -> np.ndarray:
+        """The regular part :math:`K_\\text{reg}(t)` for t > 0 (vectorised)."""
+
+    def __call__(self, t) -> np.ndarray:
+        return self.regular(t)
+
+    def exponential_sum(self) -> ExponentialSum | None:
+        """The exact exponential-sum form of the regular part, if there is one."""
+        return None
+
+    @property
+    def riemann_liouville(self) -> RiemannLiouville | None:
+        """The Riemann-Liouville form of the flux, if the kernel is a pure power law."""
+        return None
+
+    @property
+    def integrable(self) -> bool:
+        """Whether the regular part is integrable at t = 0 (needed by ``"product"``)."""
+        return True
+
+    @property
+    def params(self) -> dict[str, float]:
+        """The kernel's parameters, name → value."""
+        if dataclasses.is_dataclass(self):
+            return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
+        return f"{type(self).__name__}({args})"

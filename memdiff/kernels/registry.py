@@ -1,0 +1,67 @@
+"""Kernel registry: built-ins, user kernels registered in code, and third-party
+kernels discovered from the entry-point group ``memdiff.kernels``."""
+
+from __future__ import annotations
+
+from importlib.metadata import entry_points
+
+from .base import MemoryKernel
+
+__all__ = ["register", "get", "available", "ENTRY_POINT_GROUP"]
+
+ENTRY_POINT_GROUP = "memdiff.kernels"
+_REGISTRY: dict[str, type[MemoryKernel]] = {}
+_entry_points_loaded = False
+
+
+def register(cls=None, *, name: str | None = None, replace: bool = False):
+    """Register a :class:`MemoryKernel` subclass under ``name`` (default ``cls.name``).
+
+    Usable as ``@register`` or ``register(MyKernel, name="mine")``.
+    """
+
+    def _do(kernel_cls):
+        if not (isinstance(kernel_cls, type) and issubclass(kernel_cls, MemoryKernel)):
+            raise TypeError(f"only MemoryKernel subclasses can be registered, got {kernel_cls!r}")
+        key = name or kernel_cls.name
+        if not key:
+            raise ValueError(f"kernel {kernel_cls.__name__} has no name: set the class attribute 'name' or pass name=")
+        if key in _REGISTRY and _REGISTRY[key] is not kernel_cls and not replace:
+            raise ValueError(f"a kernel named {key!r} is already registered ({_REGISTRY[key].__name__}); pass replace=True")
+        _REGISTRY[key] = kernel_cls
+        return kernel_cls
+
+    return _do if cls is None else _do(cls)
+
+
+def _load_entry_points() -> None:
+    global _entry_points_loaded
+    if _entry_points_loaded:
+        return
+    _entry_points_loaded = True
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in _REGISTRY:
+            register(ep.load(), name=ep.name)
+
+
+def available() -> list[str]:
+    """Names of all registered kernels (built-in, registered, and from entry points)."""
+    _load_entry_points()
+    return sorted(_REGISTRY)
+
+
+def get(name: str, **params) -> MemoryKernel:
+    """Create the kernel registered as ``name`` with ``params``.
+
+    >>> get("jeffreys", D=1.0, k=200.0, beta=1/9)
+    Jeffreys(D=1.0, k=200.0, beta=0.1111111111111111)
+    """
+    _load_entry_points()
+    try:
+        cls = _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown kernel {name!r}; available: {', '.join(available())}") from None
+    try:
+        return cls(**params)
+    except TypeError as exc:
+        raise TypeError(f"kernel {name!r}: {exc}") from None

@@ -1,0 +1,127 @@
+"""What a convolution rule hands the solver: a *plan*, i.e. weights on the step grid.
+
+With :math:`g^n` the face gradients at step n and
+:math:`Q^n = \\int_{t_{n-1}}^{t_n} q\\,dt` the flux integrated over step n, every rule gives
+
+.. math:: Q^n = -\\big(W_0\\,g^n + H^n\\big),
+
+:math:`W_0` the implicit (local) weight that enters the tridiagonal matrix and
+:math:`H^n` the history, a function of :math:`g^0 .. g^{n-1}`. Two kinds of history:
+
+- :class:`ExponentialPlan` — a sum of exponentials, advanced recursively: O(M) per face and step;
+- :class:`DirectPlan` — :math:`H^n = \\sum_{j=1}^{n-1} W_j g^{n-j} + s_n g^0`: O(n) per face and step.
+
+A rule knows nothing about space; the solver knows nothing about kernels.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..kernels import MemoryKernel
+
+__all__ = ["ConvolutionRule", "ExponentialPlan", "DirectPlan", "exponential_phi"]
+
+
+def exponential_phi(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""Exact weights of a piecewise-linear g against :math:`e^{-a(t_n-s)}` over one step:
+
+    .. math::
+
+        \int_{t_{n-1}}^{t_n} e^{-a(t_n-s)} g(s)\,ds = \varphi_1 g^{n-1} + \varphi_0 g^n,\quad
+        \varphi_0 = \Delta t\,\frac{u-1+e^{-u}}{u^2},\quad
+        \varphi_1 = \Delta t\,\frac{1-(1+u)e^{-u}}{u^2},\quad u = a\Delta t,
+
+    with Taylor series for small u (no cancellation).
+    """
+    u = np.asarray(rates, dtype=float) * dt
+    small = u < 0.1
+    us = np.where(small, u, 0.0)
+    ul = np.where(small, 1.0, u)
+    # sum_k (-u)^k/(k+2)!  and  sum_k (-1)^k (k+1) u^k/(k+2)!, 12 terms: error < 0.1^12/14!
+    phi0_s = np.zeros_like(u)
+    phi1_s = np.zeros_like(u)
+    fact = 2.0
+    for k in range(12):
+        term = (-us) ** k / fact
+        phi0_s += term
+        phi1_s += (k + 1) * term
+        fact *= k + 3
+    e = np.exp(-ul)
+    phi0_l = (ul - 1.0 + e) / ul**2
+    phi1_l = (1.0 - (1.0 + ul) * e) / ul**2
+    return dt * np.where(small, phi0_s, phi0_l), dt * np.where(small, phi1_s, phi1_l)
+
+
+@dataclass(frozen=True)
+class ExponentialPlan:
+    r"""Trapezoidal flux with an exact exponential-sum history.
+
+    :math:`q^n = -[D_\text{loc} g^n + \sum_i w_i H_i^n]`,
+    :math:`H_i^n = e^{-a_i\Delta t}H_i^{n-1} + \varphi_{1,i} g^{n-1} + \varphi_{0,i} g^n`,
+    :math:`Q^n = \tfrac{\Delta t}{2}(q^n + q^{n-1})` (Crank-Nicolson). Second order in Δt.
+    """
+
+    dt: float
+    local: float
+    weights: np.ndarray
+    decay: np.ndarray
+    phi0: np.ndarray
+    phi1: np.ndarray
+
+    @property
+    def w_new(self) -> float:
+        """Weight of q^n in Q^n."""
+        return 0.5 * self.dt
+
+    @property
+    def w_old(self) -> float:
+        """Weight of q^{n-1} in Q^n."""
+        return 0.5 * self.dt
+
+    @property
+    def implicit_weight(self) -> float:
+        return self.w_new * (self.local + float(self.weights @ self.phi0))
+
+    @property
+    def n_modes(self) -> int:
+        return self.weights.size
+
+
+@dataclass(frozen=True)
+class DirectPlan:
+    r"""Direct-sum history :math:`H^n = \sum_{j=1}^{n-1} W_j g^{n-j} + s_n g^0`.
+
+    ``W`` and ``s`` have length ``n_steps + 1``; ``W[0]`` is the implicit weight, ``s[0]`` unused.
+    """
+
+    dt: float
+    W: np.ndarray
+    s: np.ndarray
+
+    @property
+    def implicit_weight(self) -> float:
+        return float(self.W[0])
+
+
+class ConvolutionRule(ABC):
+    """A way of applying a kernel on the step grid. Subclass, then register in
+    :mod:`memdiff.quadrature`."""
+
+    name: ClassVar[str]
+    #: observed order in Δt for smooth-in-time solutions (documentation; tests measure it)
+    order: ClassVar[str]
+
+    @classmethod
+    @abstractmethod
+    def supports(cls, kernel: MemoryKernel) -> bool:
+        """Whether this rule can apply ``kernel``."""
+
+    @classmethod
+    @abstractmethod
+    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int) -> ExponentialPlan | DirectPlan:
+        """Weights for ``n_steps`` steps of size ``dt``."""

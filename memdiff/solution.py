@@ -1,0 +1,138 @@
+"""Results of a solve: frozen, typed, with the moments researchers ask for."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate
+from .grid import Grid
+from .kernels import MemoryKernel
+
+__all__ = ["Solution", "TwoSpeciesSolution"]
+
+
+def _moments(z: np.ndarray, c: np.ndarray, dz: float):
+    mass = c.sum(axis=-1) * dz
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centroid = (c * z).sum(axis=-1) * dz / mass
+        msd = (c * (z[None, :] - centroid[:, None]) ** 2).sum(axis=-1) * dz / mass
+    return mass, centroid, msd
+
+
+def _interpolate(t_saved: np.ndarray, fields: np.ndarray, t) -> np.ndarray:
+    t = _validate.real_scalar("t", t)
+    lo, hi = t_saved[0], t_saved[-1]
+    tol = 1e-12 * max(abs(hi), 1.0)
+    if not lo - tol <= t <= hi + tol:
+        raise ValueError(f"t must lie in the saved range [{lo:g}, {hi:g}], got {t!r}")
+    i = int(np.searchsorted(t_saved, t))
+    for j in (i - 1, i):
+        if 0 <= j < t_saved.size and abs(t_saved[j] - t) <= tol:
+            return fields[j].copy()
+    i = min(max(i, 1), t_saved.size - 1)
+    w = (t - t_saved[i - 1]) / (t_saved[i] - t_saved[i - 1])
+    return (1.0 - w) * fields[i - 1] + w * fields[i]
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A solve of the memory-flux equation.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n_t,)
+        Saved times (step times: requested times snap to the nearest step).
+    z : ndarray, shape (n_cells,)
+        Cell centres.
+    c : ndarray, shape (n_t, n_cells)
+        Cell values at the saved times.
+    kernel : MemoryKernel
+    scheme : str
+        Name of the convolution rule used.
+    dt : float
+        The step used, ``t_final / n_steps`` (at most the requested dt).
+    n_steps : int
+    wall_time : float
+        Seconds spent stepping.
+    grid : Grid
+    """
+
+    t: np.ndarray
+    z: np.ndarray
+    c: np.ndarray
+    kernel: MemoryKernel
+    scheme: str
+    dt: float
+    n_steps: int
+    wall_time: float
+    grid: Grid = field(repr=False)
+
+    def mass(self) -> np.ndarray:
+        r""":math:`\sum_i c_i\,\Delta z` at each saved time, shape (n_t,)."""
+        return _moments(self.z, self.c, self.grid.dz)[0]
+
+    def centroid(self) -> np.ndarray:
+        r""":math:`\bar z = \sum_i z_i c_i / \sum_i c_i`, shape (n_t,)."""
+        return _moments(self.z, self.c, self.grid.dz)[1]
+
+    def msd(self) -> np.ndarray:
+        r"""Mean-squared displacement about the centroid, :math:`\sum_i (z_i-\bar z)^2 c_i/\sum_i c_i`, shape (n_t,).
+
+        Cell values are treated as point masses at the centres, so a field
+        uniform in each cell is low by :math:`\Delta z^2/12`.
+        """
+        return _moments(self.z, self.c, self.grid.dz)[2]
+
+    def at(self, t) -> np.ndarray:
+        """The field at time ``t``: the saved state if ``t`` is a saved time, else linear
+        interpolation between the two neighbouring saved states."""
+        return _interpolate(self.t, self.c, t)
+
+
+@dataclass(frozen=True)
+class TwoSpeciesSolution:
+    """A solve of the two-species system Eq. ``react_diff``.
+
+    Attributes
+    ----------
+    t, z, dt, n_steps, wall_time, grid
+        As in :class:`Solution`.
+    cd, cnd : ndarray, shape (n_t, n_cells)
+        Diffusing and non-diffusing species.
+    D, k, beta : float
+        The model's parameters.
+    """
+
+    t: np.ndarray
+    z: np.ndarray
+    cd: np.ndarray
+    cnd: np.ndarray
+    D: float
+    k: float
+    beta: float
+    dt: float
+    n_steps: int
+    wall_time: float
+    grid: Grid = field(repr=False)
+
+    @property
+    def total(self) -> np.ndarray:
+        """``cd + cnd``."""
+        return self.cd + self.cnd
+
+    def mass(self) -> np.ndarray:
+        """Total mass of both species at each saved time (conserved)."""
+        return _moments(self.z, self.total, self.grid.dz)[0]
+
+    def msd(self, species: str = "cd") -> np.ndarray:
+        """MSD about the centroid of ``'cd'``, ``'cnd'`` or ``'total'``."""
+        fields = {"cd": self.cd, "cnd": self.cnd, "total": self.total}
+        if species not in fields:
+            raise ValueError(f"species must be one of 'cd', 'cnd', 'total', got {species!r}")
+        return _moments(self.z, fields[species], self.grid.dz)[2]
+
+    def at(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """``(cd, cnd)`` at time ``t`` (saved state, or linear interpolation)."""
+        return _interpolate(self.t, self.cd, t), _interpolate(self.t, self.cnd, t)

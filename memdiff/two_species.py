@@ -1,0 +1,78 @@
+r"""The two-species model Eq. ``react_diff`` itself, from any initial partition.
+
+.. math::
+
+    \partial_t c_d = D\,\partial_z^2 c_d - k(c_d - \beta c_{nd}),\qquad
+    \partial_t c_{nd} = k(c_d - \beta c_{nd}),\qquad \partial_z c_d = 0 \text{ at } z=\pm L.
+
+Strang splitting: half a step of exchange, integrated exactly in every cell (a
+2×2 linear system: :math:`c_d + c_{nd}` is conserved and :math:`c_d - \beta c_{nd}`
+relaxes at rate :math:`k(1+\beta)`), one Crank-Nicolson diffusion step for
+:math:`c_d`, half a step of exchange. Second order in Δt; mass of
+:math:`c_d + c_{nd}` conserved to round-off. From an equilibrium partition
+(:math:`\beta c_{nd} = c_d`) it is an independent check of the Jeffreys kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _stepping, _validate
+from .grid import Grid
+from .solution import TwoSpeciesSolution
+
+__all__ = ["solve_two_species"]
+
+
+def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None, progress=False) -> TwoSpeciesSolution:
+    """Solve Eq. ``react_diff`` on ``grid``.
+
+    Parameters
+    ----------
+    grid : Grid
+    cd0, cnd0 : array_like, shape (n_cells,), or callable of z
+        Initial diffusing and non-diffusing species, any partition.
+    D, k, beta : float
+        Diffusivity, exchange rate, partition ratio (all > 0).
+    t_final, dt, save_at, progress
+        As in :func:`memdiff.solve`.
+
+    Returns
+    -------
+    TwoSpeciesSolution
+    """
+    if not isinstance(grid, Grid):
+        raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
+    D = _validate.positive("D", D)
+    k = _validate.positive("k", k)
+    beta = _validate.positive("beta", beta)
+    t_final, n_steps, dt_used = _stepping.step_count(t_final, dt)
+    saves = _stepping.save_steps(save_at, t_final, n_steps, dt_used)
+    cd = _stepping.initial_field("cd0", cd0, grid)
+    cnd = _stepping.initial_field("cnd0", cnd0, grid)
+    loops = _stepping.LOOPS
+    off = 0.5 * dt_used * D
+    cp, inv = loops.tridiag_factor(off, grid.n_cells, grid.dz)
+    relax_half = math.exp(-k * (1.0 + beta) * 0.5 * dt_used)
+
+    def advance(n0, n1, _source):
+        return loops.run_two_species(cd, cnd, n0, n1, grid.dz, off, cp, inv, beta, relax_half)
+
+    snaps, wall = _stepping.run(
+        advance, lambda: (cd.copy(), cnd.copy()), grid, n_steps, dt_used, saves, progress=progress
+    )
+    return TwoSpeciesSolution(
+        t=saves * dt_used,
+        z=grid.z.copy(),
+        cd=np.array([s[0] for s in snaps]),
+        cnd=np.array([s[1] for s in snaps]),
+        D=D,
+        k=k,
+        beta=beta,
+        dt=dt_used,
+        n_steps=n_steps,
+        wall_time=wall,
+        grid=grid,
+    )
