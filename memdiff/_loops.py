@@ -34,46 +34,50 @@ def tridiag_factor(off, n, dz):  # noqa: D103 - the twin keeps the banded matrix
     return _banded(off, n, dz), None
 
 
-def run_exponential(c, g_prev, H, q_prev, n0, n1, dz, w_new, w_old, off, cp, inv,
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, w_flux, lag, off, cp, inv,
                     local, weights, decay, phi0, phi1, source):
     ab = _banded(off, c.size, dz)
     for step in range(n0, n1):
-        hist = w_new * ((weights * decay) @ H + (weights @ phi1) * g_prev) - w_old * q_prev
-        rhs = c + _divergence(hist) / dz
+        # solve for the new state (the compiled loop solves for the increment)
+        hist = w_flux * ((weights * decay) @ H + (weights @ phi1) * g_prev)
+        rhs = c + lag * delta_prev + _divergence(hist) / dz
         if source.shape[0]:
             rhs = rhs + source[step - n0]
-        c[:] = solve_banded((1, 1), ab, rhs)
+        new = solve_banded((1, 1), ab, rhs)
+        delta_prev[:] = new - c
+        c[:] = new
         g = np.diff(c) / dz
         H[:] = decay[:, None] * H + phi1[:, None] * g_prev[None, :] + phi0[:, None] * g[None, :]
-        q_prev[:] = -(local * g + weights @ H)
         g_prev[:] = g
         if not np.isfinite(c.sum()):
             return step + 1
     return OK
 
 
-def run_direct(c, G, n0, n1, dz, off, cp, inv, W, s, source):
+def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     ab = _banded(off, c.size, dz)
     for step in range(n0, n1):
         m = step + 1
         h = s[m] * G[0] + W[1:m] @ G[m - 1:0:-1] if m > 1 else s[m] * G[0]
-        rhs = c + _divergence(h) / dz
+        rhs = c + lag * delta_prev + _divergence(h) / dz
         if source.shape[0]:
             rhs = rhs + source[step - n0]
-        c[:] = solve_banded((1, 1), ab, rhs)
+        new = solve_banded((1, 1), ab, rhs)
+        delta_prev[:] = new - c
+        c[:] = new
         G[m] = np.diff(c) / dz
         if not np.isfinite(c.sum()):
             return m
     return OK
 
 
-def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, relax_half):
+def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, exchanged):
     ab = _banded(off, cd.size, dz)
     r = off / (dz * dz)
 
     def exchange():
         s = cd + cnd
-        e = (cd - beta * cnd) * relax_half
+        e = (cd - beta * cnd) * (1.0 - exchanged * (1.0 + beta))
         cd[:] = (beta * s + e) / (1.0 + beta)
         cnd[:] = (s - e) / (1.0 + beta)
 

@@ -8,7 +8,9 @@ each, with the same signature, that the tests compare against.
 Grid conventions: ``c`` has ``n`` cell values; faces are the ``n - 1`` interior ones
 (the walls carry no flux). The implicit matrix ``I - W0 L`` (L the Neumann
 Laplacian) is tridiagonal with constant coefficients and is factored once by
-:func:`tridiag_factor`.
+:func:`tridiag_factor`. Each step solves for the increment,
+``(I - W0 L)(c^n - c^{n-1}) = div(H^n + W0 g^{n-1})``, whose right-hand side is a
+pure divergence: the mass changes only by the rounding of small increments.
 
 Status: ``-1`` when every step finished with a finite state, otherwise the
 (absolute) index of the first step whose state was not finite; the state arrays
@@ -60,25 +62,33 @@ def _gradient(c, dz, g):
 
 
 @njit(cache=True, inline="always")
-def _add_divergence(c, h, dz, rhs):
-    """rhs = c + (h_{i+1/2} - h_{i-1/2}) / dz with zero flux at the walls."""
-    n = c.size
+def _divergence(h, dz, rhs):
+    """rhs = (h_{i+1/2} - h_{i-1/2}) / dz with zero flux at the walls."""
+    n = rhs.size
     left = 0.0
     for i in range(n):
         right = h[i] if i < n - 1 else 0.0
-        rhs[i] = c[i] + (right - left) / dz
+        rhs[i] = (right - left) / dz
         left = right
 
 
-@njit(cache=True)
-def run_exponential(c, g_prev, H, q_prev, n0, n1, dz, w_new, w_old, off, cp, inv,
-                    local, weights, decay, phi0, phi1, source):
-    """Steps n0+1 .. n1 of the θ-weighted flux ``Q = w_new q^n + w_old q^{n-1}`` with an
-    exponential-sum history (``w_new = w_old = dt/2``: Crank-Nicolson; ``w_old = 0``: backward Euler).
+@njit(cache=True, inline="always")
+def _increment(c, delta):
+    for i in range(c.size):
+        c[i] += delta[i]
 
-    State (in place): ``c`` (n,), ``g_prev`` (n-1,) = grad c at the current step,
-    ``H`` (M, n-1), ``q_prev`` (n-1,). ``source`` is (n1-n0, n) step integrals of the
-    source, or (0, n) for none.
+
+@njit(cache=True)
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, w_flux, lag, off, cp, inv,
+                    local, weights, decay, phi0, phi1, source):
+    """Steps n0+1 .. n1 of ``c^n - c^{n-1} = lag (c^{n-1} - c^{n-2}) - w_flux div q^n``
+    (BDF2: ``w_flux = 2 dt/3, lag = 1/3``; backward Euler: ``w_flux = dt, lag = 0``) with
+    ``q^n = -(local g^n + sum_m w_m H_m^n)`` and the exact exponential history
+    ``H_m^n = decay_m H_m^{n-1} + phi1_m g^{n-1} + phi0_m g^n``.
+
+    State (in place): ``c`` (n,), ``g_prev`` (n-1,) = grad c now, ``H`` (M, n-1),
+    ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of step
+    integrals of the source (times w_flux/dt already), or (0, n) for none.
     """
     n = c.size
     M = weights.size
@@ -92,19 +102,19 @@ def run_exponential(c, g_prev, H, q_prev, n0, n1, dz, w_new, w_old, off, cp, inv
             acc = 0.0
             for m in range(M):
                 acc += weights[m] * (decay[m] * H[m, f] + phi1[m] * g_prev[f])
-            hist[f] = w_new * acc - w_old * q_prev[f]
-        _add_divergence(c, hist, dz, rhs)
+            hist[f] = w_flux * acc + off * g_prev[f]
+        _divergence(hist, dz, rhs)
+        for i in range(n):
+            rhs[i] += lag * delta_prev[i]
         if has_source:
             for i in range(n):
                 rhs[i] += source[step - n0, i]
-        _solve(rhs, cp, inv, lower, c)
+        _solve(rhs, cp, inv, lower, delta_prev)
+        _increment(c, delta_prev)
         _gradient(c, dz, g)
         for f in range(n - 1):
-            q = local * g[f]
             for m in range(M):
                 H[m, f] = decay[m] * H[m, f] + phi1[m] * g_prev[f] + phi0[m] * g[f]
-                q += weights[m] * H[m, f]
-            q_prev[f] = -q
             g_prev[f] = g[f]
         total = 0.0
         for i in range(n):
@@ -115,11 +125,12 @@ def run_exponential(c, g_prev, H, q_prev, n0, n1, dz, w_new, w_old, off, cp, inv
 
 
 @njit(cache=True)
-def run_direct(c, G, n0, n1, dz, off, cp, inv, W, s, source):
-    """Steps n0+1 .. n1 with the direct-sum history ``sum_{j=1}^{m-1} W_j g^{m-j} + s_m g^0``.
+def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
+    """Steps n0+1 .. n1 of ``delta^m = lag delta^{m-1} + div(H^m + off g^{m-1})`` (solved
+    with ``I - off L``) and the direct-sum history ``H^m = sum_{j=1}^{m-1} W_j g^{m-j} + s_m g^0``.
 
     ``G`` (N+1, n-1) holds the face gradients of every step so far; row 0 is g^0 and
-    row m is written when step m completes.
+    row m is written when step m completes. ``delta_prev`` (n,) is the last increment.
     """
     n = c.size
     F = n - 1
@@ -131,17 +142,20 @@ def run_direct(c, G, n0, n1, dz, off, cp, inv, W, s, source):
         m = step + 1
         sm = s[m]
         for f in range(F):
-            h[f] = sm * G[0, f]
+            h[f] = sm * G[0, f] + off * G[m - 1, f]
         for j in range(1, m):
             wj = W[j]
             row = m - j
             for f in range(F):
                 h[f] += wj * G[row, f]
-        _add_divergence(c, h, dz, rhs)
+        _divergence(h, dz, rhs)
+        for i in range(n):
+            rhs[i] += lag * delta_prev[i]
         if has_source:
             for i in range(n):
                 rhs[i] += source[step - n0, i]
-        _solve(rhs, cp, inv, lower, c)
+        _solve(rhs, cp, inv, lower, delta_prev)
+        _increment(c, delta_prev)
         _gradient(c, dz, G[m])
         total = 0.0
         for i in range(n):
@@ -152,35 +166,35 @@ def run_direct(c, G, n0, n1, dz, off, cp, inv, W, s, source):
 
 
 @njit(cache=True)
-def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, relax_half):
+def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, exchanged):
     """Strang splitting for Eq. ``react_diff``: half a step of exact exchange, a
     Crank-Nicolson diffusion step for c_d (``(I - off L) cd' = (I + off L) cd``, off = D dt/2),
     half a step of exchange.
 
     Exchange conserves s = c_d + c_nd and relaxes e = c_d - beta c_nd by the factor
-    ``relax_half = exp(-k (1 + beta) dt / 2)``.
+    exp(-k (1 + beta) dt / 2): it moves ``x = e * exchanged`` from c_d to c_nd, with
+    ``exchanged = (1 - exp(-k (1 + beta) dt / 2)) / (1 + beta)``. Written as a transfer,
+    a state in equilibrium (e = 0) is left exactly as it is.
     """
     n = cd.size
     rhs = np.empty(n)
+    delta = np.empty(n)
+    g = np.empty(n - 1)
     lower = -off / (dz * dz)
-    r = off / (dz * dz)
     for step in range(n0, n1):
         for half in range(2):
             for i in range(n):
-                s = cd[i] + cnd[i]
-                e = (cd[i] - beta * cnd[i]) * relax_half
-                cd[i] = (beta * s + e) / (1.0 + beta)
-                cnd[i] = (s - e) / (1.0 + beta)
+                x = (cd[i] - beta * cnd[i]) * exchanged
+                cd[i] -= x
+                cnd[i] += x
             if half == 0:
-                # explicit half of Crank-Nicolson: rhs = (I + off L) cd
-                for i in range(n):
-                    lap = 0.0
-                    if i > 0:
-                        lap += cd[i - 1] - cd[i]
-                    if i < n - 1:
-                        lap += cd[i + 1] - cd[i]
-                    rhs[i] = cd[i] + r * lap
-                _solve(rhs, cp, inv, lower, cd)
+                # Crank-Nicolson increment: (I - off L) delta = 2 off L cd
+                _gradient(cd, dz, g)
+                for f in range(n - 1):
+                    g[f] *= 2.0 * off
+                _divergence(g, dz, rhs)
+                _solve(rhs, cp, inv, lower, delta)
+                _increment(cd, delta)
         total = 0.0
         for i in range(n):
             total += cd[i] + cnd[i]

@@ -44,6 +44,28 @@ def step_count(t_final, dt) -> tuple[float, int, float]:
     return t_final, n_steps, t_final / n_steps
 
 
+def start_substeps(dt: float, stiffness: float, n_steps: int) -> list[float]:
+    """Geometric sub-steps that replace the first step: ``h1, h1, 2 h1, ..., dt/2`` (sum ``dt``).
+
+    Non-smooth data excite modes whose rate ``x`` (up to ``stiffness``, the largest
+    eigenvalue of the local operator plus the fastest memory rate) makes ``x dt >> 1``.
+    Their fast decay is a boundary layer in time that one step cannot resolve: a
+    Crank-Nicolson step multiplies them by about -1, a backward-Euler step misplaces
+    the part of them that a memory keeps, and with memory that error lives on the
+    slow exchange time. Sub-steps that grow geometrically from
+    ``h1 = min(1/(4 stiffness), dt/n_steps)`` resolve the layer (by the time the
+    sub-step has grown to ``h`` a mode with ``x h >> 1`` has decayed by about
+    ``exp(-x h)``), and keep the start-up error O(dt²): the local error of the first
+    sub-step is O(h1²) = O(dt²/n_steps²), that of the rest sums to O(dt²). They cost
+    about ``log2(dt/h1)`` extra steps, once. ``[dt]`` when no refinement is needed.
+    """
+    h1 = min(0.25 / stiffness if stiffness > 0 else dt, dt / n_steps, dt)
+    K = min(math.ceil(math.log2(dt / h1) - 1e-12), 60)
+    if K <= 0:
+        return [dt]
+    return [dt / 2**K] + [dt / 2**j for j in range(K, 0, -1)]
+
+
 def save_steps(save_at, t_final: float, n_steps: int, dt: float) -> np.ndarray:
     """Step indices to save, sorted and unique; requested times snap to the nearest step."""
     if save_at is None:
@@ -54,7 +76,7 @@ def save_steps(save_at, t_final: float, n_steps: int, dt: float) -> np.ndarray:
     tol = 1e-12 * t_final
     bad = (t < -tol) | (t > t_final + tol)
     if np.any(bad):
-        raise ValueError(f"save_at must lie in [0, t_final] = [0, {t_final:g}], got {t[bad][0]!r}")
+        raise ValueError(f"save_at must lie in [0, t_final] = [0, {t_final:g}], got {float(t[bad][0])!r}")
     return np.unique(np.clip(np.round(t / dt), 0, n_steps).astype(np.int64))
 
 
@@ -68,40 +90,44 @@ def initial_field(name: str, c0, grid: Grid) -> np.ndarray:
     return arr.astype(float, copy=True)
 
 
+def source_values(source: Callable, grid: Grid, t: np.ndarray) -> np.ndarray:
+    """``s(t_j, z_i)``, shape (len(t), n_cells)."""
+    t = np.asarray(t, dtype=float).reshape(-1, 1)
+    vals = np.asarray(source(t, grid.z[None, :]), dtype=float)
+    return np.array(np.broadcast_to(vals, (t.shape[0], grid.n_cells)))
+
+
 def source_integrals(source: Callable, grid: Grid, dt: float, n0: int, n1: int) -> np.ndarray:
     """Step integrals :math:`\\int_{t_{n-1}}^{t_n} s(t, z_i)\\,dt` for steps n0+1 .. n1 (3-point Gauss)."""
     x, w = _GAUSS3
     t = (np.arange(n0, n1)[:, None] + 0.5 * (x[None, :] + 1.0)) * dt
-    vals = np.asarray(source(t.reshape(-1, 1), grid.z[None, :]), dtype=float)
-    vals = np.broadcast_to(vals, (t.size, grid.n_cells)).reshape(n1 - n0, 3, grid.n_cells)
+    vals = source_values(source, grid, t.ravel()).reshape(n1 - n0, 3, grid.n_cells)
     return 0.5 * dt * np.einsum("k,mki->mi", w, vals)
 
 
-def run(advance: Callable[[int, int, np.ndarray], int], state: Callable[[], tuple], grid: Grid,
-        n_steps: int, dt: float, saves: np.ndarray, *, source=None, progress=False):
-    """Drive ``advance(n0, n1, source_chunk) -> status`` through all steps.
+def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Grid,
+        n_steps: int, dt: float, saves: np.ndarray, *, with_source=False, progress=False):
+    """Drive ``advance(n0, n1) -> status`` through all steps.
 
-    Returns ``(snapshots, wall_time)`` with one copy of ``state()`` per saved step.
+    Chunks end at save points and progress ticks and, when a source is evaluated
+    per chunk, hold at most ~4M source values. Returns ``(snapshots, wall_time)``
+    with one copy of ``state()`` per saved step.
     """
-    if source is not None and not callable(source):
-        raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
     bar = _progress_bar(progress, n_steps)
     tick = max(1, n_steps // 200) if bar is not None else n_steps
-    max_chunk = max(1, _SOURCE_BUFFER // grid.n_cells) if source is not None else n_steps
+    max_chunk = max(1, _SOURCE_BUFFER // (3 * grid.n_cells)) if with_source else n_steps
     snapshots = []
-    empty = np.zeros((0, grid.n_cells))
-    save_set = iter(saves.tolist())
-    next_save = next(save_set, None)
+    save_iter = iter(saves.tolist())
+    next_save = next(save_iter, None)
     n = 0
     start = time.perf_counter()
     try:
         if next_save == 0:
             snapshots.append(state())
-            next_save = next(save_set, None)
+            next_save = next(save_iter, None)
         while n < n_steps:
             stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
-            chunk = empty if source is None else source_integrals(source, grid, dt, n, stop)
-            status = advance(n, stop, chunk)
+            status = advance(n, stop)
             if status != OK:
                 raise NonFiniteStateError(int(status), status * dt)
             n = stop
@@ -109,7 +135,7 @@ def run(advance: Callable[[int, int, np.ndarray], int], state: Callable[[], tupl
                 bar.update(stop - bar.n)
             if n == next_save:
                 snapshots.append(state())
-                next_save = next(save_set, None)
+                next_save = next(save_iter, None)
     finally:
         if bar is not None:
             bar.close()

@@ -82,7 +82,7 @@ def real_array(name: str, value, *, ndim: tuple[int, ...] | None = None) -> np.n
     if arr.size == 0:
         raise ValueError(f"{name} must not be empty, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        bad = arr[~np.isfinite(arr)].ravel()[0]
+        bad = float(arr[~np.isfinite(arr)].ravel()[0])
         raise ValueError(f"{name} must contain only finite values, got {bad!r} in it")
     return arr
 

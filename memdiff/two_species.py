@@ -53,12 +53,26 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
     cd = _stepping.initial_field("cd0", cd0, grid)
     cnd = _stepping.initial_field("cnd0", cnd0, grid)
     loops = _stepping.LOOPS
-    off = 0.5 * dt_used * D
-    cp, inv = loops.tridiag_factor(off, grid.n_cells, grid.dz)
-    relax_half = math.exp(-k * (1.0 + beta) * 0.5 * dt_used)
 
-    def advance(n0, n1, _source):
-        return loops.run_two_species(cd, cnd, n0, n1, grid.dz, off, cp, inv, beta, relax_half)
+    def stepper(h):
+        off = 0.5 * h * D
+        cp, inv = loops.tridiag_factor(off, grid.n_cells, grid.dz)
+        exchanged = -math.expm1(-k * (1.0 + beta) * 0.5 * h) / (1.0 + beta)
+        return lambda n0, n1: loops.run_two_species(cd, cnd, n0, n1, grid.dz, off, cp, inv, beta, exchanged)
+
+    main = stepper(dt_used)
+    # Crank-Nicolson diffusion rings on non-smooth data when D dt x_max >> 1: resolve step 1
+    subs = _stepping.start_substeps(dt_used, D * (2.0 / grid.dz) ** 2, n_steps)
+    first = [stepper(h) for h in subs] if len(subs) > 1 else []
+
+    def advance(n0, n1):
+        if n0 == 0 and first:
+            for sub in first:
+                status = sub(0, 1)
+                if status != _stepping.OK:
+                    return status
+            n0 = 1
+        return main(n0, n1) if n1 > n0 else _stepping.OK
 
     snaps, wall = _stepping.run(
         advance, lambda: (cd.copy(), cnd.copy()), grid, n_steps, dt_used, saves, progress=progress

@@ -42,18 +42,18 @@ def _time_errors(kernel, scheme, c0, T, steps, factor):
 @pytest.mark.parametrize(
     "which,T,steps",
     [
-        ("cosine", 0.1, [10, 20, 40, 80]),
-        ("cosine", 1.0, [10, 20, 40, 80]),
-        ("band", 0.1, [40, 80, 160, 320]),
-        ("band", 1.0, [80, 160, 320, 640]),
+        ("cosine", 0.1, [20, 40, 80, 160]),
+        ("cosine", 1.0, [160, 320, 640, 1280]),
+        ("band", 0.1, [20, 40, 80, 160]),
+        ("band", 1.0, [160, 320, 640, 1280]),
     ],
 )
 def test_jeffreys_is_second_order_in_time(which, T, steps):
-    """Crank-Nicolson flux with exact exponential history.
+    """BDF2 flux with exact exponential history and a geometric start.
 
-    For the band, CN's slow damping of stiff modes (factor -> -1) must have died out
-    by T: at T = 1, dt = 1/40 leaves 0.937^40 of the stiffest mode, an error of 3e-2
-    (measured), so that range starts at 80 steps.
+    Measured successive orders at T = 1 (memory rate 22, so dt·rate = 2.2 at N = 10):
+    0.86, 1.28, 1.60, 1.79, 1.89, 1.95, 1.97 for N = 10 .. 1280; the fit uses the
+    asymptotic range. At T = 0.1: 1.78, 1.90, 1.95, 1.98, ...
     """
     grid = memdiff.Grid(N_CELLS)
     kernel = kernels.Jeffreys(D=1.0, k=1.0 / DA, beta=BETA)

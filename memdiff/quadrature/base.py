@@ -59,49 +59,52 @@ def exponential_phi(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
 
 @dataclass(frozen=True)
 class ExponentialPlan:
-    r"""Trapezoidal flux with an exact exponential-sum history.
+    r"""An exact exponential-sum history for steps of size ``dt``.
 
     :math:`q^n = -[D_\text{loc} g^n + \sum_i w_i H_i^n]`,
-    :math:`H_i^n = e^{-a_i\Delta t}H_i^{n-1} + \varphi_{1,i} g^{n-1} + \varphi_{0,i} g^n`,
-    :math:`Q^n = \tfrac{\Delta t}{2}(q^n + q^{n-1})` (Crank-Nicolson). Second order in Δt.
+    :math:`H_i^n = e^{-a_i\Delta t}H_i^{n-1} + \varphi_{1,i} g^{n-1} + \varphi_{0,i} g^n`
+    (g piecewise linear in time, integrated exactly). The solver combines it with
+    an L-stable second-order time integrator (BDF2 in the flux), so
+    :math:`Q^n \approx \tfrac23\Delta t\,q^n` plus a lag term in the cells.
     """
 
     dt: float
     local: float
     weights: np.ndarray
+    rates: np.ndarray
     decay: np.ndarray
     phi0: np.ndarray
     phi1: np.ndarray
 
-    @property
-    def w_new(self) -> float:
-        """Weight of q^n in Q^n."""
-        return 0.5 * self.dt
-
-    @property
-    def w_old(self) -> float:
-        """Weight of q^{n-1} in Q^n."""
-        return 0.5 * self.dt
-
-    @property
-    def implicit_weight(self) -> float:
-        return self.w_new * (self.local + float(self.weights @ self.phi0))
+    def implicit_weight(self, w_flux: float) -> float:
+        """W_0 for a time integrator that weights :math:`q^n` by ``w_flux``."""
+        return w_flux * (self.local + float(self.weights @ self.phi0))
 
     @property
     def n_modes(self) -> int:
         return self.weights.size
+
+    @property
+    def stiffest_rate(self) -> float:
+        """The largest memory rate :math:`a_i` (0 without memory)."""
+        return float(np.max(self.rates)) if self.n_modes else 0.0
 
 
 @dataclass(frozen=True)
 class DirectPlan:
     r"""Direct-sum history :math:`H^n = \sum_{j=1}^{n-1} W_j g^{n-j} + s_n g^0`.
 
-    ``W`` and ``s`` have length ``n_steps + 1``; ``W[0]`` is the implicit weight, ``s[0]`` unused.
+    ``W`` and ``s`` have length ``n_steps + 1``; ``W[0]`` is the implicit weight, ``s[0]``
+    unused. The step is :math:`\delta^n = \ell\,\delta^{n-1} - \nabla\cdot Q^n` with
+    ``lag`` ℓ (0 for GL and L1, 1/3 for the BDF2 product rule); ``start``, if set, is the
+    plan of step 1 (its ``W[0]`` and ``s[1]``), e.g. a backward-Euler step before BDF2.
     """
 
     dt: float
     W: np.ndarray
     s: np.ndarray
+    lag: float = 0.0
+    start: "DirectPlan | None" = None
 
     @property
     def implicit_weight(self) -> float:

@@ -92,10 +92,15 @@ class ProductTrapezoid(ConvolutionRule):
 
     g is piecewise linear in time; each hat function is integrated exactly against
     K (Gauss-Legendre per step, adaptive quadrature on the first step where K may
-    be weakly singular), and the flux is trapezoidal in time:
-    :math:`Q^n = \tfrac{\Delta t}{2}(q^n + q^{n-1})`,
-    :math:`q^n = -[D_\text{loc} g^n + \sum_j \kappa_j g^{n-j}]`. Second order; O(N²) work.
-    For exponential kernels it coincides with ``"exponential"`` up to quadrature round-off.
+    be weakly singular): :math:`q^n = -[D_\text{loc} g^n + \sum_{j=0}^{n} \kappa_j g^{n-j}]`.
+    Time stepping is BDF2 (L-stable, second order) after one backward-Euler step:
+    :math:`\delta^n = \tfrac13\delta^{n-1} - \tfrac23\Delta t\,\nabla\cdot q^n`. O(N²) work.
+
+    On non-smooth data with stiff modes (dt >> dz²/D) the single backward-Euler
+    start leaves a first-order error in the part of those modes that the memory
+    keeps; it decays on the memory's slow time scale. The ``"exponential"`` rule
+    resolves that start with geometric sub-steps; use it when the kernel has an
+    exponential sum.
     """
 
     name = "product"
@@ -131,14 +136,8 @@ class ProductTrapezoid(ConvolutionRule):
     def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int) -> DirectPlan:
         D = float(kernel.local_diffusivity)
         kappa, kappa_end = cls.hat_integrals(kernel, dt, n_steps)
-        h = 0.5 * dt
-        W = np.empty(n_steps + 1)
-        W[0] = h * (D + kappa[0])
-        if n_steps >= 1:
-            W[1] = h * (kappa[1] + D + kappa[0])
-        W[2:] = h * (kappa[2:] + kappa[1:-1])
-        s = np.zeros(n_steps + 1)
-        if n_steps >= 1:
-            s[1] = h * (kappa_end[1] + D)
-        s[2:] = h * (kappa_end[2:] + kappa_end[1:-1])
-        return DirectPlan(dt=dt, W=W, s=s)
+        W = kappa.copy()
+        W[0] += D
+        w = 2.0 * dt / 3.0
+        start = DirectPlan(dt=dt, W=dt * W[:2], s=dt * kappa_end[:2])
+        return DirectPlan(dt=dt, W=w * W, s=w * kappa_end, lag=1.0 / 3.0, start=start)

@@ -11,16 +11,16 @@ __all__ = ["Exponential"]
 
 
 class Exponential(ConvolutionRule):
-    """Crank-Nicolson in the flux, exact exponential integration of piecewise-linear
-    face gradients in the history (Jeffreys, Fickian, and any kernel that offers
-    :meth:`~memdiff.kernels.MemoryKernel.exponential_sum`). Second order; O(M) memory per face.
+    """Exact recursive history for exponential-sum kernels (Jeffreys, Fickian, and any
+    kernel that offers :meth:`~memdiff.kernels.MemoryKernel.exponential_sum`): face
+    gradients piecewise linear in time, integrated exactly against each exponential.
+    O(M) work and memory per face and step.
 
-    Crank-Nicolson damps stiff modes only slowly (its amplification factor tends
-    to -1): with non-smooth data and dt far above the stiffest mode's time scale,
-    expect ringing that dies out over the first steps. A backward-Euler start
-    (Rannacher) does not cure it here, because every stiff spatial mode of the
-    Jeffreys model is coupled to a slow exchange mode (rate β k) that keeps the
-    start-up error; measured in ``tests/test_solver_convergence.py``.
+    The solver steps it with BDF2 in the flux (second order, L-stable), the first
+    step taken as geometric backward-Euler sub-steps. Crank-Nicolson would also be
+    second order, but it multiplies stiff modes by about -1 every step: on
+    non-smooth data with dt >> dz²/D or dt >> 1/k it leaves ringing that never dies
+    (the Jeffreys model couples every stiff spatial mode to a slow exchange mode).
     """
 
     name = "exponential"
@@ -38,6 +38,7 @@ class Exponential(ConvolutionRule):
             dt=dt,
             local=float(kernel.local_diffusivity),
             weights=es.weights.copy(),
+            rates=es.rates.copy(),
             decay=np.exp(-es.rates * dt),
             phi0=phi0,
             phi1=phi1,
