@@ -1,0 +1,128 @@
+"""Kernels and their registry, including discovery through entry points."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from memdiff import kernels
+from memdiff.kernels import MemoryKernel
+
+
+def test_builtins_are_registered():
+    assert {"fickian", "jeffreys", "power_law"} <= set(kernels.available())
+    k = kernels.get("jeffreys", D=2.0, k=10.0, beta=0.25)
+    assert isinstance(k, kernels.Jeffreys) and k.params == {"D": 2.0, "k": 10.0, "beta": 0.25}
+    assert repr(k) == "Jeffreys(D=2.0, k=10.0, beta=0.25)"
+
+
+def test_unknown_kernel_lists_available():
+    with pytest.raises(ValueError, match=r"^unknown kernel 'maxwell'; available: .*fickian.*jeffreys.*power_law"):
+        kernels.get("maxwell")
+    with pytest.raises(TypeError, match="^kernel 'fickian'"):
+        kernels.get("fickian", D=1.0, k=2.0)
+
+
+def test_jeffreys_kernel_is_eq_mem_kernel():
+    k = kernels.Jeffreys(D=1.5, k=4.0, beta=0.5)
+    t = np.array([0.01, 0.3, 2.0])
+    np.testing.assert_allclose(k(t), -1.5 * 4.0 * np.exp(-4.0 * 1.5 * t), rtol=1e-15)
+    es = k.exponential_sum()
+    np.testing.assert_allclose(es(t), k(t), rtol=1e-15)
+    assert k.local_diffusivity == 1.5 and k.D_F == pytest.approx(0.5)
+    # the memory takes away exactly D - D_F of the local diffusivity: int_0^inf K_reg = -(D - D_F)
+    assert quad(lambda s: float(k(s)), 0, np.inf)[0] == pytest.approx(-(1.5 - k.D_F), rel=1e-10)
+
+
+def test_power_law_kernel_is_eq_plaw_kernel():
+    k = kernels.PowerLaw(D_alpha=0.8, alpha=2 / 3)
+    t = np.array([0.1, 1.0, 5.0])
+    np.testing.assert_allclose(k(t), -0.8 * (1 / 3) / math.gamma(2 / 3) * t ** (2 / 3 - 2), rtol=1e-14)
+    assert k.riemann_liouville.alpha == 2 / 3 and not k.integrable
+    assert k.exponential_sum() is None
+
+
+@pytest.mark.parametrize(
+    "factory,name",
+    [
+        (lambda: kernels.Fickian(0.0), "D"),
+        (lambda: kernels.Jeffreys(1.0, -2.0, 0.1), "k"),
+        (lambda: kernels.Jeffreys(1.0, 2.0, np.inf), "beta"),
+        (lambda: kernels.PowerLaw(-1.0, 0.5), "D_alpha"),
+    ],
+)
+def test_bad_parameters(factory, name):
+    with pytest.raises(ValueError, match=f"^{name} must"):
+        factory()
+
+
+def test_register_user_kernel():
+    @dataclass(frozen=True, repr=False)
+    class Stretched(MemoryKernel):
+        name = "test_stretched"
+        D: float = 1.0
+
+        @property
+        def local_diffusivity(self):
+            return self.D
+
+        def regular(self, t):
+            return -np.exp(-np.sqrt(np.asarray(t, dtype=float)))
+
+    kernels.register(Stretched)
+    assert "test_stretched" in kernels.available()
+    assert isinstance(kernels.get("test_stretched", D=2.0), Stretched)
+    with pytest.raises(ValueError, match="already registered"):
+        kernels.register(type("Other", (Stretched,), {"name": "test_stretched"}))
+    with pytest.raises(TypeError, match="only MemoryKernel subclasses"):
+        kernels.register(dict)
+
+
+def test_entry_point_discovery(tmp_path):
+    """A third-party package that declares an entry point in group memdiff.kernels
+    appears in available() and solves, with no change to memdiff."""
+    (tmp_path / "tumbler_plugin.py").write_text(textwrap.dedent('''
+        from dataclasses import dataclass
+        import numpy as np
+        from memdiff.kernels import MemoryKernel, ExponentialSum
+
+        @dataclass(frozen=True, repr=False)
+        class Maxwell(MemoryKernel):
+            D: float
+            tau: float
+
+            @property
+            def local_diffusivity(self):
+                return self.D
+
+            def regular(self, t):
+                return -self.D / self.tau * np.exp(-np.asarray(t) / self.tau) * 0.5
+
+            def exponential_sum(self):
+                return ExponentialSum(np.array([-0.5 * self.D / self.tau]), np.array([1 / self.tau]))
+    '''))
+    dist = tmp_path / "tumbler_plugin-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: tumbler-plugin\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[memdiff.kernels]\nmaxwell = tumbler_plugin:Maxwell\n")
+    code = textwrap.dedent('''
+        import numpy as np, memdiff
+        from memdiff import kernels
+        assert "maxwell" in kernels.available(), kernels.available()
+        k = kernels.get("maxwell", D=1.0, tau=0.1)
+        g = memdiff.Grid(20)
+        s = memdiff.solve(k, g, np.cos(np.pi * g.z) + 1, t_final=0.1, dt=0.01)
+        print(s.scheme, round(float(s.mass()[-1]), 12))
+    ''')
+    env = dict(os.environ, PYTHONPATH=str(tmp_path) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["exponential", "2.0"]

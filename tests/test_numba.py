@@ -1,0 +1,150 @@
+"""The compiled loops against their pure-NumPy twins, and no recompilation for new parameters."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import memdiff
+from memdiff import _loops, _numba, _stepping, kernels, quadrature
+
+JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") != "1"
+RNG = np.random.default_rng(42)
+N = 33
+
+
+def _pair(make):
+    """Run ``make(loops)`` with both implementations on copies of the same state."""
+    return make(_numba), make(_loops)
+
+
+def test_exponential_loop_matches_twin():
+    plan = quadrature.Exponential.plan(kernels.Jeffreys(1.3, 40.0, 0.2), 3e-3, 50)
+    c0 = RNG.random(N)
+    src = RNG.random((50, N)) * 1e-3
+    dz = 2.0 / N
+    w, lag = 2e-3, 1 / 3
+    off = plan.implicit_weight(w)
+
+    def make(loops):
+        c, g = c0.copy(), np.diff(c0) / dz
+        H, d = np.zeros((1, N - 1)), RNG.random(N) * 0 + 0.01
+        cp, inv = _numba.tridiag_factor(off, N, dz)
+        st = loops.run_exponential(c, g, H, d, 0, 50, dz, w, lag, off, cp, inv, plan.local,
+                                   plan.weights, plan.decay, plan.phi0, plan.phi1, src)
+        return st, c, g, H, d
+
+    a, b = _pair(make)
+    assert a[0] == b[0] == _numba.OK
+    for x, y in zip(a[1:], b[1:]):
+        # the twin forms increments as differences of O(1) states: compare on that scale
+        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-14)
+
+
+@pytest.mark.parametrize("rule,kernel", [(quadrature.L1, kernels.PowerLaw(0.9, 0.4)),
+                                         (quadrature.GrunwaldLetnikov, kernels.PowerLaw(0.9, 0.4)),
+                                         (quadrature.ProductTrapezoid, kernels.Jeffreys(1.0, 5.0, 0.3))])
+def test_direct_loop_matches_twin(rule, kernel):
+    n_steps = 60
+    plan = rule.plan(kernel, 2e-3, n_steps)
+    c0 = RNG.random(N)
+    dz = 2.0 / N
+    off = plan.W[0]
+
+    def make(loops):
+        c = c0.copy()
+        G = np.zeros((n_steps + 1, N - 1))
+        G[0] = np.diff(c0) / dz
+        d = np.zeros(N)
+        cp, inv = _numba.tridiag_factor(off, N, dz)
+        st = loops.run_direct(c, G, d, 0, n_steps, dz, off, plan.lag, cp, inv, plan.W, plan.s, np.zeros((0, N)))
+        return st, c, G, d
+
+    a, b = _pair(make)
+    assert a[0] == b[0] == _numba.OK
+    for x, y in zip(a[1:], b[1:]):
+        # the twin forms increments as differences of O(1) states: compare on that scale
+        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-14)
+
+
+def test_two_species_loop_matches_twin():
+    cd0, cnd0 = RNG.random(N), RNG.random(N)
+    dz, off = 2.0 / N, 0.01
+
+    def make(loops):
+        cd, cnd = cd0.copy(), cnd0.copy()
+        cp, inv = _numba.tridiag_factor(off, N, dz)
+        st = loops.run_two_species(cd, cnd, 0, 40, dz, off, cp, inv, 0.3, 0.05)
+        return st, cd, cnd
+
+    a, b = _pair(make)
+    assert a[0] == b[0] == _numba.OK
+    np.testing.assert_allclose(a[1], b[1], rtol=1e-12)
+    np.testing.assert_allclose(a[2], b[2], rtol=1e-12)
+
+
+def test_tridiagonal_factor_solves_the_neumann_system():
+    off, dz = 0.37, 0.05
+    cp, inv = _numba.tridiag_factor(off, N, dz)
+    A = np.eye(N)
+    r = off / dz**2
+    for i in range(N):
+        for j in (i - 1, i + 1):
+            if 0 <= j < N:
+                A[i, i] += r
+                A[i, j] -= r
+    rhs = RNG.random(N)
+    x = np.empty(N)
+    # _solve is inlined into the loops; call it through a one-step direct run with no history
+    c, G, d = np.zeros(N), np.zeros((2, N - 1)), np.zeros(N)
+    W = np.array([off, 0.0])
+    # with c = 0 and g = 0 the increment solves (I - off L) delta = source[0]
+    _numba.run_direct(c, G, d, 0, 1, dz, off, 0.0, cp, inv, W, np.zeros(2), rhs[None, :])
+    x[:] = d
+    np.testing.assert_allclose(A @ x, rhs, rtol=1e-12)
+
+
+@pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT=1")
+def test_no_recompilation_when_parameters_change(monkeypatch):
+    monkeypatch.setattr(_stepping, "LOOPS", _numba)
+    grid = memdiff.Grid(16)
+    c0 = np.cos(np.pi * grid.z) + 1
+    runs = [
+        (kernels.Jeffreys(1.0, 10.0, 0.1), dict(dt=0.01)),
+        (kernels.Jeffreys(2.0, 3.0, 4.0), dict(dt=0.003)),
+        (kernels.Fickian(0.5), dict(dt=0.02, source=lambda t, z: 0 * t * z)),
+        (kernels.PowerLaw(1.0, 0.3), dict(dt=0.01, scheme="gl")),
+        (kernels.PowerLaw(2.0, 0.8), dict(dt=0.002, scheme="l1", source=lambda t, z: t + 0 * z)),
+        (kernels.Jeffreys(1.0, 10.0, 0.7), dict(dt=0.004, scheme="product")),
+    ]
+    for kern, kw in runs:
+        memdiff.solve(kern, grid, c0, t_final=0.05, **kw)
+    memdiff.solve_two_species(grid, c0, c0, D=1.0, k=3.0, beta=0.2, t_final=0.05, dt=0.01)
+    memdiff.solve_two_species(grid, c0, 2 * c0, D=0.1, k=30.0, beta=2.0, t_final=0.05, dt=0.001)
+    for fn in (_numba.run_exponential, _numba.run_direct, _numba.run_two_species, _numba.tridiag_factor):
+        assert len(fn.signatures) == 1, (fn, fn.signatures)
+
+
+def test_solver_end_to_end_with_numpy_twins(monkeypatch):
+    """The whole solve with the NumPy loops gives the compiled answer."""
+    grid = memdiff.Grid(24)
+    c0 = np.where(np.abs(grid.z) < 0.3, 1.0, 0.0)
+    cases = [(kernels.Jeffreys(1.0, 30.0, 0.2), None), (kernels.PowerLaw(1.0, 0.5), "l1"), (kernels.Jeffreys(1.0, 30.0, 0.2), "product")]
+    for kern, scheme in cases:
+        monkeypatch.setattr(_stepping, "LOOPS", _numba)
+        fast = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme)
+        monkeypatch.setattr(_stepping, "LOOPS", _loops)
+        slow = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme)
+        np.testing.assert_allclose(fast.c, slow.c, rtol=1e-11, atol=1e-13)
+
+
+def test_grid_eigenvalues_are_those_of_the_discrete_laplacian():
+    g = memdiff.Grid(12, L=2.5)
+    n, dz = g.n_cells, g.dz
+    L = (np.diag(np.r_[-1.0, -2.0 * np.ones(n - 2), -1.0]) + np.diag(np.ones(n - 1), 1) + np.diag(np.ones(n - 1), -1)) / dz**2
+    np.testing.assert_allclose(np.sort(np.linalg.eigvalsh(-L)), g.laplacian_eigenvalues(), rtol=1e-12, atol=1e-12)
+    v = np.cos(np.pi * g.z / g.L)  # k = 2 mode
+    np.testing.assert_allclose(-L @ v, g.laplacian_eigenvalues()[2] * v, rtol=1e-12, atol=1e-12)
+    assert g.edges[0] == -2.5 and g.edges[-1] == 2.5 and np.allclose(np.diff(g.edges), dz)
