@@ -87,38 +87,51 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, w_flux, lag, off, cp, 
     ``H_m^n = decay_m H_m^{n-1} + phi1_m g^{n-1} + phi0_m g^n``.
 
     State (in place): ``c`` (n,), ``g_prev`` (n-1,) = grad c now, ``H`` (M, n-1),
-    ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of step
-    integrals of the source (times w_flux/dt already), or (0, n) for none.
+    ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of source
+    terms already weighted for the step, or (0, n) for none.
+
+    Two fused sweeps per step: forward (history flux, divergence, elimination) and
+    backward (substitution, increment, new gradient, history update).
     """
     n = c.size
     M = weights.size
-    hist = np.empty(n - 1)
-    g = np.empty(n - 1)
-    rhs = np.empty(n)
-    lower = -off / (dz * dz)
+    y = np.empty(n)
+    inv_dz = 1.0 / dz
+    lower = -off * inv_dz * inv_dz
     has_source = source.shape[0] > 0
     for step in range(n0, n1):
-        for f in range(n - 1):
-            acc = 0.0
-            for m in range(M):
-                acc += weights[m] * (decay[m] * H[m, f] + phi1[m] * g_prev[f])
-            hist[f] = w_flux * acc + off * g_prev[f]
-        _divergence(hist, dz, rhs)
+        # forward sweep: rhs_i = lag d_i + (h_i - h_{i-1})/dz (+ s_i), eliminated on the fly
+        left = 0.0
         for i in range(n):
-            rhs[i] += lag * delta_prev[i]
-        if has_source:
-            for i in range(n):
-                rhs[i] += source[step - n0, i]
-        _solve(rhs, cp, inv, lower, delta_prev)
-        _increment(c, delta_prev)
-        _gradient(c, dz, g)
-        for f in range(n - 1):
-            for m in range(M):
-                H[m, f] = decay[m] * H[m, f] + phi1[m] * g_prev[f] + phi0[m] * g[f]
-            g_prev[f] = g[f]
+            if i < n - 1:
+                acc = 0.0
+                for m in range(M):
+                    acc += weights[m] * (decay[m] * H[m, i] + phi1[m] * g_prev[i])
+                right = w_flux * acc + off * g_prev[i]
+            else:
+                right = 0.0
+            r = lag * delta_prev[i] + (right - left) * inv_dz
+            if has_source:
+                r += source[step - n0, i]
+            left = right
+            if i == 0:
+                y[i] = r * inv[i]
+            else:
+                y[i] = (r - lower * y[i - 1]) * inv[i]
+        # backward sweep: delta, c, gradient and history on the face to the right
         total = 0.0
-        for i in range(n):
+        d_next = 0.0
+        for i in range(n - 1, -1, -1):
+            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
+            delta_prev[i] = d
+            c[i] += d
             total += c[i]
+            d_next = d
+            if i < n - 1:
+                g = (c[i + 1] - c[i]) * inv_dz
+                for m in range(M):
+                    H[m, i] = decay[m] * H[m, i] + phi1[m] * g_prev[i] + phi0[m] * g
+                g_prev[i] = g
         if not np.isfinite(total):
             return step + 1
     return OK

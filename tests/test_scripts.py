@@ -26,3 +26,13 @@ def test_exact_comparison_figure(tmp_path):
     for Da in ("Da=0.005", "Da=0.05"):
         assert numbers[Da]["max rel. diff, consistent a_n vs expm (n=1..10, T=0.01,0.1)"] < 1e-12
         assert numbers[Da]["max rel. diff, printed a_n vs expm (n=1..10, T=0.01,0.1)"] > 1.0
+
+
+def test_solver_benchmark_quick(tmp_path):
+    out = tmp_path / "bench.json"
+    r = _run(ROOT / "experiments" / "bench_solver.py", "--quick", "--repeats", "1", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    result = json.loads(out.read_text())
+    assert {row["case"] for row in result["results"]} == {"jeffreys exponential", "power law gl (direct sums)", "power law l1 (direct sums)"}
+    assert all(row["median_s"] > 0 for row in result["results"])
+    assert result["machine"]["numba"]

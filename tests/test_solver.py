@@ -271,3 +271,13 @@ def test_kernel_with_non_finite_values_is_refused_up_front():
 
     with pytest.raises(ValueError, match="under scheme 'product' gives non-finite weights"):
         memdiff.solve(Broken(), GRID, np.ones(10), t_final=1.0, dt=0.1)
+
+
+def test_progress_bar_only_when_asked(capsys):
+    grid = memdiff.Grid(10)
+    memdiff.solve(KERN, grid, np.ones(10), t_final=1.0, dt=0.01)
+    quiet = capsys.readouterr()
+    assert quiet.out == "" and quiet.err == ""
+    memdiff.solve(KERN, grid, np.ones(10), t_final=1.0, dt=0.01, progress=True)
+    err = capsys.readouterr().err
+    assert "100/100" in err and "step" in err
