@@ -1,0 +1,17 @@
+"""The Python examples in README.md and docs/ run as written."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+BLOCKS = [(p, i, code) for p in DOCS for i, code in enumerate(re.findall(r"```python\n(.*?)```", p.read_text(), re.S))]
+
+
+@pytest.mark.parametrize("path,index,code", BLOCKS, ids=[f"{p.name}-{i}" for p, i, _ in BLOCKS])
+def test_example_runs(path, index, code):
+    exec(compile(code, f"{path.name}[{index}]", "exec"), {})
