@@ -71,6 +71,23 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     return OK
 
 
+def run_soe(c, g_prev, U, n0, n1, dz, off, cp, inv, history_weights, decay, gain, source):
+    ab = _banded(off, c.size, dz)
+    for step in range(n0, n1):
+        h = history_weights @ U
+        rhs = c + _divergence(-h) / dz
+        if source.shape[0]:
+            rhs = rhs + source[step - n0]
+        c[:] = solve_banded((1, 1), ab, rhs)
+        g = np.diff(c) / dz
+        F = off * g - h
+        U[:] = decay[:, None] * (U + gain[:, None] * F[None, :])
+        g_prev[:] = g
+        if not np.isfinite(c.sum()):
+            return step + 1
+    return OK
+
+
 def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, exchanged):
     ab = _banded(off, cd.size, dz)
     r = off / (dz * dz)

@@ -179,6 +179,58 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
 
 
 @njit(cache=True)
+def run_soe(c, g_prev, U, n0, n1, dz, off, cp, inv, history_weights, decay, gain, source):
+    """Steps n0+1 .. n1 of the fast L1 scheme in flux form:
+    ``(I - off L) delta^n = div(off g^{n-1} - h^n) + S^n``, ``h^n = sum_i eta_i U_i^n``,
+    then ``F^n = off g^n - h^n`` and ``U_i <- decay_i (U_i + gain_i F^n)``.
+
+    State (in place): ``c`` (n,), ``g_prev`` (n-1,), ``U`` (M, n-1).
+    """
+    n = c.size
+    M = history_weights.size
+    y = np.empty(n)
+    hist = np.empty(n - 1)
+    inv_dz = 1.0 / dz
+    lower = -off * inv_dz * inv_dz
+    has_source = source.shape[0] > 0
+    for step in range(n0, n1):
+        left = 0.0
+        for i in range(n):
+            if i < n - 1:
+                acc = 0.0
+                for m in range(M):
+                    acc += history_weights[m] * U[m, i]
+                hist[i] = acc
+                right = off * g_prev[i] - acc
+            else:
+                right = 0.0
+            r = (right - left) * inv_dz
+            if has_source:
+                r += source[step - n0, i]
+            left = right
+            if i == 0:
+                y[i] = r * inv[i]
+            else:
+                y[i] = (r - lower * y[i - 1]) * inv[i]
+        total = 0.0
+        d_next = 0.0
+        for i in range(n - 1, -1, -1):
+            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
+            c[i] += d
+            total += c[i]
+            d_next = d
+            if i < n - 1:
+                g = (c[i + 1] - c[i]) * inv_dz
+                F = off * g - hist[i]
+                for m in range(M):
+                    U[m, i] = decay[m] * (U[m, i] + gain[m] * F)
+                g_prev[i] = g
+        if not np.isfinite(total):
+            return step + 1
+    return OK
+
+
+@njit(cache=True)
 def run_two_species(cd, cnd, n0, n1, dz, off, cp, inv, beta, exchanged):
     """Strang splitting for Eq. ``react_diff``: half a step of exact exchange, a
     Crank-Nicolson diffusion step for c_d (``(I - off L) cd' = (I + off L) cd``, off = D dt/2),

@@ -23,15 +23,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _stepping, quadrature
+from . import _stepping, _validate, quadrature
 from .grid import Grid
-from .quadrature import DirectPlan, ExponentialPlan
+from .quadrature import DirectPlan, ExponentialPlan, SOEPlan
 from .solution import Solution
 
 __all__ = ["solve"]
 
 
-def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=False, source=None) -> Solution:
+def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=False, source=None, tol=None) -> Solution:
     r"""Solve the memory-flux diffusion equation with no-flux walls.
 
     Parameters
@@ -57,6 +57,9 @@ def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=
     source : callable, optional
         ``s(t, z)`` on the right-hand side of the conservation law, vectorised: called
         with ``t`` of shape (m, 1) and ``z`` of shape (1, n_cells).
+    tol : float, optional
+        Relative tolerance of the sum-of-exponentials history (scheme ``"soe"`` only),
+        in (0, 1); default 1e-10.
 
     Returns
     -------
@@ -77,8 +80,16 @@ def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=
     c = _stepping.initial_field("c0", c0, grid)
     if source is not None and not callable(source):
         raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
-    plan = rule.plan(kernel, dt_used, n_steps)
-    if isinstance(plan, ExponentialPlan):
+    if tol is not None:
+        if rule is not quadrature.SumOfExponentialsL1:
+            raise ValueError(f"tol applies to scheme 'soe' only, not to {rule.name!r}")
+        tol = _validate.in_interval("tol", tol, 0.0, 1.0)
+        plan = rule.plan(kernel, dt_used, n_steps, tol=tol)
+    else:
+        plan = rule.plan(kernel, dt_used, n_steps)
+    if isinstance(plan, SOEPlan):
+        advance = _soe_stepper(plan, grid, c, source)
+    elif isinstance(plan, ExponentialPlan):
         advance = _exponential_stepper(plan, lambda h: rule.plan(kernel, h, 1), grid, c, n_steps, source, kernel)
     elif isinstance(plan, DirectPlan):
         advance = _direct_stepper(plan, grid, c, n_steps, source, f"{kernel!r} under scheme {rule.name!r}")
@@ -109,6 +120,23 @@ def _check(what: str, arrays, implicit_weight: float) -> None:
             f"kernel {what} gives a non-positive implicit weight {implicit_weight:g}: "
             "its local part must dominate the first step of memory"
         )
+
+
+def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, source):
+    """Fast L1: O(M) exponential modes per face; sources as step integrals (as ``l1``)."""
+    loops = _stepping.LOOPS
+    _check(f"under scheme 'soe'", (plan.history_weights, plan.decay, plan.gain), plan.off)
+    cp, inv = loops.tridiag_factor(plan.off, grid.n_cells, grid.dz)
+    g_prev = np.diff(c) / grid.dz
+    U = np.zeros((plan.history_weights.size, grid.n_cells - 1))
+    empty = np.zeros((0, grid.n_cells))
+
+    def advance(n0, n1):
+        src = empty if source is None else _stepping.source_integrals(source, grid, plan.dt, n0, n1)
+        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, plan.off, cp, inv,
+                             plan.history_weights, plan.decay, plan.gain, src)
+
+    return advance
 
 
 def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, source, what: str):

@@ -75,12 +75,12 @@ def test_product_hat_integrals_are_exact_for_exponentials():
 
 
 def test_registry_selection():
-    assert quadrature.available() == ["exponential", "gl", "l1", "product"]
+    assert quadrature.available() == ["exponential", "gl", "l1", "product", "soe"]
     assert quadrature.select(kernels.Jeffreys(1, 1, 1)).name == "exponential"
     assert quadrature.select(kernels.Fickian(1)).name == "exponential"
     assert quadrature.select(kernels.PowerLaw(1, 0.5)).name == "l1"
-    assert quadrature.available(kernels.PowerLaw(1, 0.5)) == ["gl", "l1"]
-    with pytest.raises(ValueError, match="^scheme 'product' does not support kernel PowerLaw; schemes for it: gl, l1"):
+    assert quadrature.available(kernels.PowerLaw(1, 0.5)) == ["gl", "l1", "soe"]
+    with pytest.raises(ValueError, match="^scheme 'product' does not support kernel PowerLaw; schemes for it: gl, l1, soe"):
         quadrature.select(kernels.PowerLaw(1, 0.5), "product")
     with pytest.raises(TypeError, match="^scheme must be a string"):
         quadrature.select(kernels.Fickian(1), 3)

@@ -222,7 +222,7 @@ KERN = kernels.Fickian(1.0)
         (dict(c0=lambda z: np.ones(3)), ValueError, "^c0 must have shape"),
         (dict(save_at=[0.5, 2.0]), ValueError, r"^save_at must lie in \[0, t_final\] = \[0, 1\], got 2.0"),
         (dict(save_at=[-0.1]), ValueError, "^save_at must lie"),
-        (dict(scheme="rk4"), ValueError, "^unknown scheme 'rk4'; available: exponential, gl, l1, product"),
+        (dict(scheme="rk4"), ValueError, "^unknown scheme 'rk4'; available: exponential, gl, l1, product, soe"),
         (dict(scheme="gl"), ValueError, "^scheme 'gl' does not support kernel Fickian; schemes for it: exponential, product"),
         (dict(kernel="fickian"), TypeError, "^kernel must be a memdiff.kernels.MemoryKernel"),
         (dict(grid=10), TypeError, "^grid must be a memdiff.Grid"),

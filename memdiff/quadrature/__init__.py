@@ -7,7 +7,11 @@ name               kernels                                        order in Δt
 ``gl``             Riemann-Liouville power law                    1
 ``l1``             Riemann-Liouville power law                    2-α smooth; 1 non-smooth
 ``product``        any kernel integrable at 0                     2
+``soe``            Riemann-Liouville power law (fast L1)          as ``l1``
 =================  =============================================  ===================
+
+``soe`` is L1 with its history kernel replaced by a sum of exponentials
+(:func:`soe_approximation`): O(M) work and memory per face and step instead of O(n).
 
 ``select(kernel, None)`` picks the natural rule: ``exponential`` when the kernel
 offers an exponential sum, else ``l1`` for a power law, else ``product``.
@@ -19,6 +23,7 @@ from ..kernels import MemoryKernel
 from .base import ConvolutionRule, DirectPlan, ExponentialPlan, exponential_phi
 from .direct import L1, GrunwaldLetnikov, ProductTrapezoid, gl_weights, l1_weights
 from .exponential import Exponential
+from .soe import SOEApproximation, SOEPlan, SumOfExponentialsL1, soe_approximation
 
 __all__ = [
     "ConvolutionRule",
@@ -28,6 +33,9 @@ __all__ = [
     "GrunwaldLetnikov",
     "L1",
     "ProductTrapezoid",
+    "SOEApproximation",
+    "SOEPlan",
+    "SumOfExponentialsL1",
     "available",
     "exponential_phi",
     "get",
@@ -35,6 +43,7 @@ __all__ = [
     "l1_weights",
     "register",
     "select",
+    "soe_approximation",
 ]
 
 _RULES: dict[str, type[ConvolutionRule]] = {}
@@ -47,7 +56,7 @@ def register(rule: type[ConvolutionRule]) -> type[ConvolutionRule]:
     return rule
 
 
-for _rule in (Exponential, GrunwaldLetnikov, L1, ProductTrapezoid):
+for _rule in (Exponential, GrunwaldLetnikov, L1, ProductTrapezoid, SumOfExponentialsL1):
     register(_rule)
 
 

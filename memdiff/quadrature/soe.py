@@ -1,0 +1,204 @@
+r"""Sum-of-exponentials (SOE) history for power-law memory: the ``"soe"`` rule.
+
+The Riemann-Liouville kernel is completely monotone,
+
+.. math:: \frac{t^{a-1}}{\Gamma(a)} = \frac{\sin\pi a}{\pi}\int_{-\infty}^{\infty} e^{(1-a)x}\,e^{-e^x t}\,dx,
+          \qquad 0 < a < 1,
+
+and the trapezoidal rule in x gives a sum of exponentials :math:`\sum_j w_j e^{-s_j t}` with
+positive weights, exponentially convergent on :math:`[\Delta t, T]` (Beylkin & Monzón 2010;
+Jiang, Zhang, Zhang & Zhang, Commun. Comput. Phys. 2017, use Gauss quadrature on dyadic
+intervals instead; a Gauss-Legendre/Jacobi variant was tried here and compressed less well).
+The sum is then compressed: a column-pivoted QR of the relative-error matrix on a
+dense log grid picks the fewest exponentials whose least-squares refit still meets
+the tolerance. At tol = 1e-9 and T/Δt = 1e6 this leaves about 45 terms for any a in [0.1, 0.9].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lstsq, qr
+
+from .. import _validate
+from ..kernels import MemoryKernel
+from .base import ConvolutionRule
+
+__all__ = ["SOEApproximation", "soe_approximation", "SumOfExponentialsL1", "SOEPlan"]
+
+_FIT_POINTS = 3000
+_CHECK_POINTS = 8000
+
+
+
+@dataclass(frozen=True)
+class SOEApproximation:
+    r""":math:`t^{\alpha-1}/\Gamma(\alpha) \approx \sum_j w_j e^{-s_j t}` on ``[dt, t_final]``.
+
+    Attributes
+    ----------
+    rates, weights : ndarray
+        :math:`s_j` (ascending) and :math:`w_j`.
+    alpha, dt, t_final, tol : float
+        What was asked for.
+    max_rel_error : float
+        The maximum relative error measured on 8000 log-spaced points of ``[dt, t_final]``.
+    """
+
+    rates: np.ndarray
+    weights: np.ndarray
+    alpha: float
+    dt: float
+    t_final: float
+    tol: float
+    max_rel_error: float
+
+    @property
+    def n_terms(self) -> int:
+        return self.rates.size
+
+    def __call__(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.exp(-np.multiply.outer(t, self.rates)) @ self.weights
+
+    def exact(self, t) -> np.ndarray:
+        """The kernel being approximated, :math:`t^{\\alpha-1}/\\Gamma(\\alpha)`."""
+        return np.asarray(t, dtype=float) ** (self.alpha - 1.0) / math.gamma(self.alpha)
+
+    def relative_error(self, t) -> np.ndarray:
+        return self(t) / self.exact(t) - 1.0
+
+
+def _log_grid(dt: float, t_final: float, n: int) -> np.ndarray:
+    return np.logspace(math.log10(dt), math.log10(t_final), n)
+
+
+def _trapezoid_sum(a: float, dt: float, t_final: float, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Uncompressed SOE: the trapezoidal rule in x = log s, truncated where the tails fall below tol.
+
+    The integrand is analytic in |Im x| < pi/2, so the step h = pi^2/(log(1/tol) + 3) gives
+    an error ~ tol. Its lower tail decays like e^{(1-a)x}, so for a near 1 the rule needs many
+    nodes (about 800 at a = 0.9, tol = 1e-9): the compression removes them.
+    """
+    c = math.sin(math.pi * a) / math.pi
+    L = math.log(1.0 / tol)
+    h = math.pi**2 / (L + 3.0)
+    x_min = (math.log(tol) + math.log(1.0 - a) - 2.3) / (1.0 - a) - math.log(t_final)
+    x_max = math.log((L + 5.0) / dt)
+    x = np.arange(x_min, x_max + h, h)
+    return np.exp(x), c * h * np.exp((1.0 - a) * x)
+
+
+def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
+    r"""Sum of exponentials for the RL kernel :math:`t^{\alpha-1}/\Gamma(\alpha)` on ``[dt, t_final]``.
+
+    Parameters
+    ----------
+    alpha : float
+        In (0, 1).
+    dt, t_final : float
+        The range, ``0 < dt < t_final``.
+    tol : float
+        Maximum relative error, in (0, 1); default 1e-10. Below about 1e-14 round-off
+        in the exponentials is the limit.
+
+    Returns
+    -------
+    SOEApproximation
+        With its measured ``max_rel_error`` (<= ``tol``).
+    """
+    alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0)
+    dt = _validate.positive("dt", dt)
+    t_final = _validate.positive("t_final", t_final)
+    tol = _validate.in_interval("tol", tol, 0.0, 1.0)
+    if not dt < t_final:
+        raise ValueError(f"dt must be < t_final = {t_final:g}, got {dt!r}")
+    s, w = _trapezoid_sum(alpha, dt, t_final, 0.1 * tol)
+    t = _log_grid(dt, t_final, _FIT_POINTS)
+    t_check = _log_grid(dt, t_final, _CHECK_POINTS)
+    k = t ** (alpha - 1.0) / math.gamma(alpha)
+    k_check = t_check ** (alpha - 1.0) / math.gamma(alpha)
+    A = np.exp(-np.outer(t, s)) * w / k[:, None]
+    _, _, order = qr(A, mode="economic", pivoting=True)
+    ones = np.ones(t.size)
+
+    def fit(r):
+        sel = np.sort(order[:r])
+        coef = lstsq(A[:, sel], ones)[0]
+        rates, weights = s[sel], w[sel] * coef
+        err = np.abs(np.exp(-np.outer(t_check, rates)) @ weights / k_check - 1.0).max()
+        return rates, weights, err
+
+    # the fewest pivoted columns that meet tol (the error is not monotone in r: scan up)
+    best = None
+    for r in range(1, s.size + 1):
+        cand = fit(r)
+        if cand[2] <= tol:
+            best = cand
+            break
+    if best is None:  # the uncompressed sum is the fallback
+        err = np.abs(np.exp(-np.outer(t_check, s)) @ w / k_check - 1.0).max()
+        best = (s, w, err)
+    rates, weights, err = best
+    if err > tol:
+        raise ValueError(f"tol = {tol:g} cannot be met (best {err:.2e}); use tol >= 1e-14")
+    return SOEApproximation(rates, weights, alpha, dt, t_final, tol, float(err))
+
+
+@dataclass(frozen=True)
+class SOEPlan:
+    r"""Fast L1: face fluxes :math:`F^n = \mu D_\alpha g^n - \sum_i \eta_i U_i^n`,
+    :math:`U_i^{n+1} = e^{-s_i\Delta t}\,(U_i^n + \gamma_i F^n)`, O(M) per face and step.
+
+    ``off`` = μD_α = Γ(2-α)Δt^α D_α (the implicit weight); ``history_weights`` η_i =
+    Γ(2-α)Δt^α w_i; ``decay`` :math:`e^{-s_i\Delta t}`; ``gain`` γ_i = (1 - e^{-s_iΔt})/(s_iΔt).
+    """
+
+    dt: float
+    off: float
+    history_weights: np.ndarray
+    decay: np.ndarray
+    gain: np.ndarray
+    soe: SOEApproximation
+
+
+class SumOfExponentialsL1(ConvolutionRule):
+    r"""The L1 scheme with its history evaluated by a sum of exponentials ("fast L1").
+
+    L1's history :math:`\sum_{j\ge1} b_j F^{n-j}` is the convolution of the piecewise-constant
+    flux rate with :math:`\tau^{-\alpha}/\Gamma(1-\alpha)`, the RL kernel of order 1-α, over lags
+    τ in [Δt, t_n]. Replacing that kernel by its SOE on [Δt, T] gives the same scheme as
+    ``"l1"`` up to the SOE tolerance, at O(M) work and memory per face and step instead
+    of O(n). The last step is treated exactly (it is the implicit weight).
+    """
+
+    name = "soe"
+    order = "as l1: 2-alpha (smooth in time); 1 (non-smooth data, fixed t)"
+    default_tol = 1e-10
+
+    @classmethod
+    def supports(cls, kernel: MemoryKernel) -> bool:
+        return kernel.riemann_liouville is not None
+
+    @classmethod
+    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int, tol: float | None = None) -> SOEPlan:
+        rl = kernel.riemann_liouville
+        a = rl.alpha
+        tol = cls.default_tol if tol is None else tol
+        t_final = dt * n_steps
+        scale = math.gamma(2.0 - a) * dt**a
+        if n_steps < 2:  # no history at all
+            soe = SOEApproximation(np.zeros(0), np.zeros(0), 1.0 - a, dt, t_final, tol, 0.0)
+        else:
+            soe = soe_approximation(1.0 - a, dt, t_final, tol)
+        u = soe.rates * dt
+        return SOEPlan(
+            dt=dt,
+            off=scale * rl.D_alpha,
+            history_weights=scale * soe.weights,
+            decay=np.exp(-u),
+            gain=np.where(u > 1e-12, -np.expm1(-u) / np.where(u > 1e-12, u, 1.0), 1.0 - 0.5 * u),
+            soe=soe,
+        )
