@@ -12,12 +12,14 @@ from .grid import Grid
 from .params import TumblerParameters
 from .solution import Solution, TwoSpeciesSolution
 from .solver import solve
+from .timegrid import TimeGrid
 from .two_species import solve_two_species
 
 __all__ = [
     "Grid",
     "NonFiniteStateError",
     "Solution",
+    "TimeGrid",
     "TumblerParameters",
     "TwoSpeciesSolution",
     "__version__",

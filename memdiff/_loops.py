@@ -8,10 +8,42 @@ Slow; for tests and for debugging.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.linalg import solve_banded
 
 OK = -1
+
+
+def exponential_phi(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""Exact weights of a piecewise-linear g against :math:`e^{-a(t_n-s)}` over one step:
+
+    .. math::
+
+        \int_{t_{n-1}}^{t_n} e^{-a(t_n-s)} g(s)\,ds = \varphi_1 g^{n-1} + \varphi_0 g^n,\quad
+        \varphi_0 = \Delta t\,\frac{u-1+e^{-u}}{u^2},\quad
+        \varphi_1 = \Delta t\,\frac{1-(1+u)e^{-u}}{u^2},\quad u = a\Delta t,
+
+    with Taylor series for small u (no cancellation).
+    """
+    u = np.asarray(rates, dtype=float) * dt
+    small = u < 0.1
+    us = np.where(small, u, 0.0)
+    ul = np.where(small, 1.0, u)
+    # sum_k (-u)^k/(k+2)!  and  sum_k (-1)^k (k+1) u^k/(k+2)!, 12 terms: error < 0.1^12/14!
+    phi0_s = np.zeros_like(u)
+    phi1_s = np.zeros_like(u)
+    fact = 2.0
+    for k in range(12):
+        term = (-us) ** k / fact
+        phi0_s += term
+        phi1_s += (k + 1) * term
+        fact *= k + 3
+    e = np.exp(-ul)
+    phi0_l = (ul - 1.0 + e) / ul**2
+    phi1_l = (1.0 - (1.0 + ul) * e) / ul**2
+    return dt * np.where(small, phi0_s, phi0_l), dt * np.where(small, phi1_s, phi1_l)
 
 
 def _banded(off, n, dz):
@@ -34,15 +66,24 @@ def tridiag_factor(off, n, dz):  # noqa: D103 - the twin keeps the banded matrix
     return _banded(off, n, dz), None
 
 
-def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, w_flux, lag, off, cp, inv,
-                    local, weights, decay, phi0, phi1, source):
-    ab = _banded(off, c.size, dz)
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):
     for step in range(n0, n1):
+        m_ = step + 1
+        tau = t[m_] - t[m_ - 1]
+        r = tau / (t[m_ - 1] - t[m_ - 2]) if m_ >= 2 else np.inf
+        if m_ <= n_euler or m_ == 1 or r > 2.0:
+            w, lag = tau, 0.0
+        else:
+            w, lag = tau * (1 + r) / (1 + 2 * r), r * r / (1 + 2 * r)
+        decay = np.exp(-rates * tau)
+        phi0, phi1 = exponential_phi(rates, tau)
+        off = w * (local + weights @ phi0)
+        ab = _banded(off, c.size, dz)
         # solve for the new state (the compiled loop solves for the increment)
-        hist = w_flux * ((weights * decay) @ H + (weights @ phi1) * g_prev)
+        hist = w * ((weights * decay) @ H + (weights @ phi1) * g_prev)
         rhs = c + lag * delta_prev + _divergence(hist) / dz
         if source.shape[0]:
-            rhs = rhs + source[step - n0]
+            rhs = rhs + w * source[step - n0]
         new = solve_banded((1, 1), ab, rhs)
         delta_prev[:] = new - c
         c[:] = new
@@ -71,20 +112,49 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     return OK
 
 
-def run_soe(c, g_prev, U, n0, n1, dz, off, cp, inv, history_weights, decay, gain, source):
-    ab = _banded(off, c.size, dz)
+def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
+    g2a = math.gamma(2.0 - alpha)
     for step in range(n0, n1):
-        h = history_weights @ U
+        tau = t[step + 1] - t[step]
+        scale = g2a * tau**alpha
+        off = scale * D_alpha
+        u = rates * tau
+        decay = np.exp(-u)
+        gain = -np.expm1(-u) / u
+        h = scale * ((weights * decay) @ U)
         rhs = c + _divergence(-h) / dz
         if source.shape[0]:
             rhs = rhs + source[step - n0]
-        c[:] = solve_banded((1, 1), ab, rhs)
+        c[:] = solve_banded((1, 1), _banded(off, c.size, dz), rhs)
         g = np.diff(c) / dz
         F = off * g - h
-        U[:] = decay[:, None] * (U + gain[:, None] * F[None, :])
+        U[:] = decay[:, None] * U + gain[:, None] * F[None, :]
         g_prev[:] = g
         if not np.isfinite(c.sum()):
             return step + 1
+    return OK
+
+
+def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
+    g2a = math.gamma(2.0 - alpha)
+    b = 1.0 - alpha
+    for step in range(n0, n1):
+        m = step + 1
+        tau = t[m] - t[m - 1]
+        ann = tau ** (-alpha) / g2a
+        off = D_alpha / ann
+        k = np.arange(1, m)
+        a = ((t[m] - t[k - 1]) ** b - (t[m] - t[k]) ** b) / (g2a * (t[k] - t[k - 1])) / ann
+        h = a @ Fh[1:m]
+        rhs = c + _divergence(-h) / dz
+        if source.shape[0]:
+            rhs = rhs + source[step - n0]
+        c[:] = solve_banded((1, 1), _banded(off, c.size, dz), rhs)
+        g = np.diff(c) / dz
+        Fh[m] = off * g - h
+        g_prev[:] = g
+        if not np.isfinite(c.sum()):
+            return m
     return OK
 
 

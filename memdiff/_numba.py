@@ -19,6 +19,8 @@ then hold that step's values.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -79,46 +81,97 @@ def _increment(c, delta):
 
 
 @njit(cache=True)
-def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, w_flux, lag, off, cp, inv,
-                    local, weights, decay, phi0, phi1, source):
-    """Steps n0+1 .. n1 of ``c^n - c^{n-1} = lag (c^{n-1} - c^{n-2}) - w_flux div q^n``
-    (BDF2: ``w_flux = 2 dt/3, lag = 1/3``; backward Euler: ``w_flux = dt, lag = 0``) with
+def exponential_phi(u):
+    """``(phi0, phi1) / dt`` of one exponential, u = a dt (see quadrature.exponential_phi)."""
+    if u < 0.1:
+        p0 = 0.0
+        p1 = 0.0
+        fact = 2.0
+        term_u = 1.0
+        for k in range(12):
+            term = term_u / fact
+            p0 += term
+            p1 += (k + 1) * term
+            term_u *= -u
+            fact *= k + 3
+        return p0, p1
+    e = np.exp(-u)
+    return (u - 1.0 + e) / (u * u), (1.0 - (1.0 + u) * e) / (u * u)
+
+
+@njit(cache=True)
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):
+    """Steps n0+1 .. n1 on the step times ``t`` of
+    ``c^n - c^{n-1} = lag_n (c^{n-1} - c^{n-2}) - w_n div q^n + w_n s^n`` with
     ``q^n = -(local g^n + sum_m w_m H_m^n)`` and the exact exponential history
-    ``H_m^n = decay_m H_m^{n-1} + phi1_m g^{n-1} + phi0_m g^n``.
+    ``H_m^n = e^{-a_m tau} H_m^{n-1} + tau (phi1 g^{n-1} + phi0 g^n)``, tau = t_n - t_{n-1}.
+
+    Variable-step BDF2 (``w_n = tau (1+r)/(1+2r)``, ``lag_n = r^2/(1+2r)``, r the step
+    ratio); backward Euler (``w_n = tau``, ``lag_n = 0``) for steps n <= ``n_euler`` and
+    wherever r > 2 (BDF2 is zero-stable only for r < 1 + sqrt 2). Weights and the
+    tridiagonal factors are recomputed only when tau or the method changes.
 
     State (in place): ``c`` (n,), ``g_prev`` (n-1,) = grad c now, ``H`` (M, n-1),
-    ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of source
-    terms already weighted for the step, or (0, n) for none.
-
-    Two fused sweeps per step: forward (history flux, divergence, elimination) and
-    backward (substitution, increment, new gradient, history update).
+    ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of s(t_n, z), or (0, n).
     """
     n = c.size
     M = weights.size
     y = np.empty(n)
+    decay = np.empty(M)
+    phi0 = np.empty(M)
+    phi1 = np.empty(M)
+    cp = np.empty(n)
+    inv = np.empty(n)
     inv_dz = 1.0 / dz
-    lower = -off * inv_dz * inv_dz
     has_source = source.shape[0] > 0
+    last_tau = -1.0
+    last_w = -1.0
+    w = 0.0
+    lag = 0.0
+    off = 0.0
+    lower = 0.0
     for step in range(n0, n1):
-        # forward sweep: rhs_i = lag d_i + (h_i - h_{i-1})/dz (+ s_i), eliminated on the fly
+        m_ = step + 1
+        tau = t[m_] - t[m_ - 1]
+        if m_ <= n_euler or m_ == 1:
+            w, lag = tau, 0.0
+        else:
+            r = tau / (t[m_ - 1] - t[m_ - 2])
+            if r > 2.0:
+                w, lag = tau, 0.0
+            else:
+                w, lag = tau * (1.0 + r) / (1.0 + 2.0 * r), r * r / (1.0 + 2.0 * r)
+        if tau != last_tau or w != last_w:
+            wphi = 0.0
+            for m in range(M):
+                decay[m] = np.exp(-rates[m] * tau)
+                p0, p1 = exponential_phi(rates[m] * tau)
+                phi0[m] = tau * p0
+                phi1[m] = tau * p1
+                wphi += weights[m] * phi0[m]
+            off = w * (local + wphi)
+            cpf, invf = tridiag_factor(off, n, dz)
+            cp[:] = cpf
+            inv[:] = invf
+            lower = -off * inv_dz * inv_dz
+            last_tau, last_w = tau, w
         left = 0.0
         for i in range(n):
             if i < n - 1:
                 acc = 0.0
                 for m in range(M):
                     acc += weights[m] * (decay[m] * H[m, i] + phi1[m] * g_prev[i])
-                right = w_flux * acc + off * g_prev[i]
+                right = w * acc + off * g_prev[i]
             else:
                 right = 0.0
-            r = lag * delta_prev[i] + (right - left) * inv_dz
+            rr = lag * delta_prev[i] + (right - left) * inv_dz
             if has_source:
-                r += source[step - n0, i]
+                rr += w * source[step - n0, i]
             left = right
             if i == 0:
-                y[i] = r * inv[i]
+                y[i] = rr * inv[i]
             else:
-                y[i] = (r - lower * y[i - 1]) * inv[i]
-        # backward sweep: delta, c, gradient and history on the face to the right
+                y[i] = (rr - lower * y[i - 1]) * inv[i]
         total = 0.0
         d_next = 0.0
         for i in range(n - 1, -1, -1):
@@ -179,29 +232,54 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
 
 
 @njit(cache=True)
-def run_soe(c, g_prev, U, n0, n1, dz, off, cp, inv, history_weights, decay, gain, source):
-    """Steps n0+1 .. n1 of the fast L1 scheme in flux form:
-    ``(I - off L) delta^n = div(off g^{n-1} - h^n) + S^n``, ``h^n = sum_i eta_i U_i^n``,
-    then ``F^n = off g^n - h^n`` and ``U_i <- decay_i (U_i + gain_i F^n)``.
+def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
+    """Steps n0+1 .. n1 on the step times ``t`` of the fast L1 scheme in flux form:
 
-    State (in place): ``c`` (n,), ``g_prev`` (n-1,), ``U`` (M, n-1).
+    ``F^n = off_n g^n - h^n``, ``off_n = Gamma(2-alpha) tau_n^alpha D_alpha``,
+    ``h^n = Gamma(2-alpha) tau_n^alpha sum_i w_i e^{-s_i tau_n} U_i``, ``delta^n = div F^n + S^n``
+    (solved with ``I - off_n L``), then ``U_i <- e^{-s_i tau_n} U_i + F^n (1 - e^{-s_i tau_n})/(s_i tau_n)``:
+    U_i is the SOE history of the piecewise-constant flux rate, decayed to t_{n-1}.
+
+    State (in place): ``c`` (n,), ``g_prev`` (n-1,), ``U`` (M, n-1). ``source`` is
+    (n1-n0, n) of step integrals, or (0, n).
     """
     n = c.size
-    M = history_weights.size
+    M = weights.size
     y = np.empty(n)
     hist = np.empty(n - 1)
+    decay = np.empty(M)
+    gain = np.empty(M)
+    cp = np.empty(n)
+    inv = np.empty(n)
     inv_dz = 1.0 / dz
-    lower = -off * inv_dz * inv_dz
     has_source = source.shape[0] > 0
+    g2a = math.gamma(2.0 - alpha)
+    last_tau = -1.0
+    off = 0.0
+    scale = 0.0
+    lower = 0.0
     for step in range(n0, n1):
+        tau = t[step + 1] - t[step]
+        if tau != last_tau:
+            scale = g2a * tau**alpha
+            off = scale * D_alpha
+            for m in range(M):
+                u = rates[m] * tau
+                decay[m] = np.exp(-u)
+                gain[m] = -np.expm1(-u) / u if u > 1e-12 else 1.0 - 0.5 * u
+            cpf, invf = tridiag_factor(off, n, dz)
+            cp[:] = cpf
+            inv[:] = invf
+            lower = -off * inv_dz * inv_dz
+            last_tau = tau
         left = 0.0
         for i in range(n):
             if i < n - 1:
                 acc = 0.0
                 for m in range(M):
-                    acc += history_weights[m] * U[m, i]
-                hist[i] = acc
-                right = off * g_prev[i] - acc
+                    acc += weights[m] * decay[m] * U[m, i]
+                hist[i] = scale * acc
+                right = off * g_prev[i] - hist[i]
             else:
                 right = 0.0
             r = (right - left) * inv_dz
@@ -223,10 +301,66 @@ def run_soe(c, g_prev, U, n0, n1, dz, off, cp, inv, history_weights, decay, gain
                 g = (c[i + 1] - c[i]) * inv_dz
                 F = off * g - hist[i]
                 for m in range(M):
-                    U[m, i] = decay[m] * (U[m, i] + gain[m] * F)
+                    U[m, i] = decay[m] * U[m, i] + gain[m] * F
                 g_prev[i] = g
         if not np.isfinite(total):
             return step + 1
+    return OK
+
+
+@njit(cache=True)
+def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
+    """Steps n0+1 .. n1 of the L1 scheme on arbitrary step times ``t``, in flux form:
+
+    ``a_nn F^n + sum_{k<n} a_nk F^k = D_alpha g^n``, ``delta^n = div F^n + S^n``, with
+    ``a_nk = [(t_n - t_{k-1})^{1-alpha} - (t_n - t_k)^{1-alpha}] / (Gamma(2-alpha) tau_k)``.
+    ``Fh`` (N+1, n-1) keeps every face flux (row k = F^k). O(n) per face and step.
+    """
+    n = c.size
+    y = np.empty(n)
+    hist = np.empty(n - 1)
+    inv_dz = 1.0 / dz
+    has_source = source.shape[0] > 0
+    g2a = math.gamma(2.0 - alpha)
+    b = 1.0 - alpha
+    for step in range(n0, n1):
+        m_ = step + 1
+        tn = t[m_]
+        tau = tn - t[m_ - 1]
+        ann = tau ** (-alpha) / g2a
+        off = D_alpha / ann
+        cp, inv = tridiag_factor(off, n, dz)
+        lower = -off * inv_dz * inv_dz
+        for f in range(n - 1):
+            hist[f] = 0.0
+        for k in range(1, m_):
+            a = ((tn - t[k - 1]) ** b - (tn - t[k]) ** b) / (g2a * (t[k] - t[k - 1])) / ann
+            for f in range(n - 1):
+                hist[f] += a * Fh[k, f]
+        left = 0.0
+        for i in range(n):
+            right = off * g_prev[i] - hist[i] if i < n - 1 else 0.0
+            r = (right - left) * inv_dz
+            if has_source:
+                r += source[step - n0, i]
+            left = right
+            if i == 0:
+                y[i] = r * inv[i]
+            else:
+                y[i] = (r - lower * y[i - 1]) * inv[i]
+        total = 0.0
+        d_next = 0.0
+        for i in range(n - 1, -1, -1):
+            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
+            c[i] += d
+            total += c[i]
+            d_next = d
+            if i < n - 1:
+                g = (c[i + 1] - c[i]) * inv_dz
+                Fh[m_, i] = off * g - hist[i]
+                g_prev[i] = g
+        if not np.isfinite(total):
+            return m_
     return OK
 
 

@@ -66,18 +66,22 @@ def start_substeps(dt: float, stiffness: float, n_steps: int) -> list[float]:
     return [dt / 2**K] + [dt / 2**j for j in range(K, 0, -1)]
 
 
-def save_steps(save_at, t_final: float, n_steps: int, dt: float) -> np.ndarray:
-    """Step indices to save, sorted and unique; requested times snap to the nearest step."""
+def save_steps(save_at, t: np.ndarray) -> np.ndarray:
+    """Step indices to save, sorted and unique; requested times snap to the nearest step time."""
+    n_steps = t.size - 1
     if save_at is None:
         if n_steps + 1 <= MAX_DEFAULT_SAVES:
             return np.arange(n_steps + 1)
         return np.unique(np.round(np.linspace(0, n_steps, MAX_DEFAULT_SAVES)).astype(np.int64))
-    t = _validate.real_array("save_at", save_at, ndim=(0, 1)).ravel()
+    req = _validate.real_array("save_at", save_at, ndim=(0, 1)).ravel()
+    t_final = float(t[-1])
     tol = 1e-12 * t_final
-    bad = (t < -tol) | (t > t_final + tol)
+    bad = (req < -tol) | (req > t_final + tol)
     if np.any(bad):
-        raise ValueError(f"save_at must lie in [0, t_final] = [0, {t_final:g}], got {float(t[bad][0])!r}")
-    return np.unique(np.clip(np.round(t / dt), 0, n_steps).astype(np.int64))
+        raise ValueError(f"save_at must lie in [0, t_final] = [0, {t_final:g}], got {float(req[bad][0])!r}")
+    right = np.clip(np.searchsorted(t, req), 1, n_steps)
+    nearest = np.where(np.abs(t[right - 1] - req) <= np.abs(t[right] - req), right - 1, right)
+    return np.unique(nearest.astype(np.int64))
 
 
 def initial_field(name: str, c0, grid: Grid) -> np.ndarray:
@@ -97,22 +101,24 @@ def source_values(source: Callable, grid: Grid, t: np.ndarray) -> np.ndarray:
     return np.array(np.broadcast_to(vals, (t.shape[0], grid.n_cells)))
 
 
-def source_integrals(source: Callable, grid: Grid, dt: float, n0: int, n1: int) -> np.ndarray:
+def source_integrals(source: Callable, grid: Grid, t: np.ndarray, n0: int, n1: int) -> np.ndarray:
     """Step integrals :math:`\\int_{t_{n-1}}^{t_n} s(t, z_i)\\,dt` for steps n0+1 .. n1 (3-point Gauss)."""
     x, w = _GAUSS3
-    t = (np.arange(n0, n1)[:, None] + 0.5 * (x[None, :] + 1.0)) * dt
-    vals = source_values(source, grid, t.ravel()).reshape(n1 - n0, 3, grid.n_cells)
-    return 0.5 * dt * np.einsum("k,mki->mi", w, vals)
+    lo, tau = t[n0:n1], np.diff(t[n0:n1 + 1])
+    nodes = lo[:, None] + 0.5 * (x[None, :] + 1.0) * tau[:, None]
+    vals = source_values(source, grid, nodes.ravel()).reshape(n1 - n0, 3, grid.n_cells)
+    return 0.5 * tau[:, None] * np.einsum("k,mki->mi", w, vals)
 
 
 def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Grid,
-        n_steps: int, dt: float, saves: np.ndarray, *, with_source=False, progress=False):
+        t: np.ndarray, saves: np.ndarray, *, with_source=False, progress=False):
     """Drive ``advance(n0, n1) -> status`` through all steps.
 
     Chunks end at save points and progress ticks and, when a source is evaluated
     per chunk, hold at most ~4M source values. Returns ``(snapshots, wall_time)``
     with one copy of ``state()`` per saved step.
     """
+    n_steps = t.size - 1
     bar = _progress_bar(progress, n_steps)
     tick = max(1, n_steps // 200) if bar is not None else n_steps
     max_chunk = max(1, _SOURCE_BUFFER // (3 * grid.n_cells)) if with_source else n_steps
@@ -129,7 +135,7 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
             stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
             status = advance(n, stop)
             if status != OK:
-                raise NonFiniteStateError(int(status), status * dt)
+                raise NonFiniteStateError(int(status), float(t[min(int(status), n_steps)]))
             n = stop
             if bar is not None:
                 bar.update(stop - bar.n)

@@ -9,6 +9,7 @@ import numpy as np
 from . import _validate
 from .grid import Grid
 from .kernels import MemoryKernel
+from .timegrid import TimeGrid
 
 __all__ = ["Solution", "TwoSpeciesSolution"]
 
@@ -52,11 +53,14 @@ class Solution:
     scheme : str
         Name of the convolution rule used.
     dt : float
-        The step used, ``t_final / n_steps`` (at most the requested dt).
+        The step used, ``t_final / n_steps`` (at most the requested dt); on a
+        non-uniform time grid, the largest step.
     n_steps : int
     wall_time : float
         Seconds spent stepping.
     grid : Grid
+    time_grid : TimeGrid
+        All step times.
     """
 
     t: np.ndarray
@@ -68,6 +72,7 @@ class Solution:
     n_steps: int
     wall_time: float
     grid: Grid = field(repr=False)
+    time_grid: TimeGrid | None = field(default=None, repr=False)
 
     def mass(self) -> np.ndarray:
         r""":math:`\sum_i c_i\,\Delta z` at each saved time, shape (n_t,)."""

@@ -12,9 +12,14 @@ tridiagonal solve with a matrix factored once,
 :math:`\delta^n = c^n - c^{n-1}`, with :math:`W_0` and the history :math:`H^n` from the
 convolution rule (:mod:`memdiff.quadrature`):
 
-- exponential-sum kernels: BDF2 (ℓ = 1/3), L-stable and second order; the first step
-  is taken as geometric backward-Euler sub-steps (:func:`memdiff._stepping.start_substeps`);
-- direct-sum rules (gl, l1, product): the rule's own weights, ℓ = 0.
+- exponential-sum kernels: variable-step BDF2 (ℓ = r²/(1+2r), r the step ratio), L-stable
+  and second order; the first step is taken as geometric backward-Euler sub-steps
+  (:func:`memdiff._stepping.start_substeps`);
+- power law: L1 (direct or with a sum-of-exponentials history) or GL, ℓ = 0;
+- product rule: BDF2 after one backward-Euler step.
+
+Uniform and graded time grids (:class:`memdiff.TimeGrid`) are accepted by the
+``exponential``, ``l1`` and ``soe`` rules; ``gl`` and ``product`` are uniform-only.
 
 The history starts empty: no flux memory before t = 0, so :math:`q(0) = -D_\text{loc}\partial_z c`.
 """
@@ -25,13 +30,15 @@ import numpy as np
 
 from . import _stepping, _validate, quadrature
 from .grid import Grid
-from .quadrature import DirectPlan, ExponentialPlan, SOEPlan
+from .quadrature import DirectPlan, ExponentialPlan, SOEPlan, exponential_phi
 from .solution import Solution
+from .timegrid import TimeGrid
 
 __all__ = ["solve"]
 
 
-def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=False, source=None, tol=None) -> Solution:
+def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=None, save_at=None,
+          progress=False, source=None, tol=None) -> Solution:
     r"""Solve the memory-flux diffusion equation with no-flux walls.
 
     Parameters
@@ -41,16 +48,18 @@ def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=
     grid : Grid
     c0 : array_like, shape (n_cells,), or callable
         Initial cell values, or a function of the cell centres ``z``.
-    t_final : float
-        End time (> 0).
-    dt : float
-        Requested step (> 0). The step used is ``t_final / ceil(t_final / dt)`` so
-        that the last step lands on ``t_final``; it is reported as ``Solution.dt``.
+    t_final, dt : float
+        End time and requested step (> 0), for a uniform grid. The step used is
+        ``t_final / ceil(t_final / dt)`` so that the last step lands on ``t_final``;
+        it is reported as ``Solution.dt``.
+    time_grid : TimeGrid, optional
+        Instead of ``t_final`` and ``dt``: any step times, e.g.
+        ``TimeGrid.graded(t_final, n_steps, grading)`` (schemes exponential, l1, soe).
     scheme : str, optional
-        ``"exponential"``, ``"gl"``, ``"l1"`` or ``"product"`` (see
+        ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"`` or ``"product"`` (see
         :mod:`memdiff.quadrature`); ``None`` picks the natural rule for the kernel.
     save_at : array_like, optional
-        Times in [0, t_final] to save; each snaps to the nearest step. Default:
+        Times in [0, t_final] to save; each snaps to the nearest step time. Default:
         every step, or 1001 evenly spaced steps when there are more than 1000.
     progress : bool
         Show a tqdm progress bar (rate and ETA).
@@ -75,8 +84,11 @@ def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=
     if not isinstance(grid, Grid):
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
     rule = quadrature.select(kernel, scheme)
-    t_final, n_steps, dt_used = _stepping.step_count(t_final, dt)
-    saves = _stepping.save_steps(save_at, t_final, n_steps, dt_used)
+    tg = _time_grid(t_final, dt, time_grid)
+    if not tg.is_uniform and rule.name in ("gl", "product"):
+        raise ValueError(f"time_grid: scheme {rule.name!r} supports uniform time grids only; "
+                         "use 'l1' or 'soe' (power law) or 'exponential' on a graded grid")
+    saves = _stepping.save_steps(save_at, tg.t)
     c = _stepping.initial_field("c0", c0, grid)
     if source is not None and not callable(source):
         raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
@@ -84,31 +96,51 @@ def solve(kernel, grid, c0, *, t_final, dt, scheme=None, save_at=None, progress=
         if rule is not quadrature.SumOfExponentialsL1:
             raise ValueError(f"tol applies to scheme 'soe' only, not to {rule.name!r}")
         tol = _validate.in_interval("tol", tol, 0.0, 1.0)
-        plan = rule.plan(kernel, dt_used, n_steps, tol=tol)
+    what = f"{kernel!r} under scheme {rule.name!r}"
+    tau = tg.steps
+    t = tg.t.copy()  # writable: numba types read-only arrays differently (one signature per loop)
+    if rule is quadrature.SumOfExponentialsL1:
+        plan = rule.plan(kernel, float(tau.min()), tg.n_steps, tol=tol, t_final=tg.t_final)
+        advance = _soe_stepper(plan, grid, c, t, source)
+    elif rule is quadrature.L1 and not tg.is_uniform:
+        rl = kernel.riemann_liouville
+        advance = _l1_graded_stepper(rl.alpha, rl.D_alpha, grid, c, t, source)
     else:
-        plan = rule.plan(kernel, dt_used, n_steps)
-    if isinstance(plan, SOEPlan):
-        advance = _soe_stepper(plan, grid, c, source)
-    elif isinstance(plan, ExponentialPlan):
-        advance = _exponential_stepper(plan, lambda h: rule.plan(kernel, h, 1), grid, c, n_steps, source, kernel)
-    elif isinstance(plan, DirectPlan):
-        advance = _direct_stepper(plan, grid, c, n_steps, source, f"{kernel!r} under scheme {rule.name!r}")
-    else:
-        raise TypeError(f"unknown plan type {type(plan).__name__}")
+        plan = rule.plan(kernel, float(tau[0]), tg.n_steps)
+        if isinstance(plan, ExponentialPlan):
+            advance = _exponential_stepper(plan, grid, c, t, source, what)
+        elif isinstance(plan, DirectPlan):
+            advance = _direct_stepper(plan, grid, c, tg.n_steps, source, what)
+        else:
+            raise TypeError(f"unknown plan type {type(plan).__name__}")
     snaps, wall = _stepping.run(
-        advance, c.copy, grid, n_steps, dt_used, saves, with_source=source is not None, progress=progress
+        advance, c.copy, grid, tg.t, saves, with_source=source is not None, progress=progress
     )
     return Solution(
-        t=saves * dt_used,
+        t=tg.t[saves],
         z=grid.z.copy(),
         c=np.array(snaps),
         kernel=kernel,
         scheme=rule.name,
-        dt=dt_used,
-        n_steps=n_steps,
+        dt=float(tau.max()),
+        n_steps=tg.n_steps,
         wall_time=wall,
         grid=grid,
+        time_grid=tg,
     )
+
+
+def _time_grid(t_final, dt, time_grid) -> TimeGrid:
+    if time_grid is not None:
+        if not isinstance(time_grid, TimeGrid):
+            raise TypeError(f"time_grid must be a memdiff.TimeGrid, got {time_grid!r}")
+        if t_final is not None or dt is not None:
+            raise ValueError("give either t_final and dt, or time_grid, not both")
+        return time_grid
+    if t_final is None or dt is None:
+        raise ValueError("t_final and dt are required (or pass time_grid)")
+    t_final, n_steps, _ = _stepping.step_count(t_final, dt)
+    return TimeGrid.uniform(t_final, n_steps)
 
 
 def _check(what: str, arrays, implicit_weight: float) -> None:
@@ -122,41 +154,55 @@ def _check(what: str, arrays, implicit_weight: float) -> None:
         )
 
 
-def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, source):
+def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source):
     """Fast L1: O(M) exponential modes per face; sources as step integrals (as ``l1``)."""
     loops = _stepping.LOOPS
-    _check(f"under scheme 'soe'", (plan.history_weights, plan.decay, plan.gain), plan.off)
-    cp, inv = loops.tridiag_factor(plan.off, grid.n_cells, grid.dz)
+    soe = plan.soe
     g_prev = np.diff(c) / grid.dz
-    U = np.zeros((plan.history_weights.size, grid.n_cells - 1))
+    U = np.zeros((soe.n_terms, grid.n_cells - 1))
     empty = np.zeros((0, grid.n_cells))
 
     def advance(n0, n1):
-        src = empty if source is None else _stepping.source_integrals(source, grid, plan.dt, n0, n1)
-        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, plan.off, cp, inv,
-                             plan.history_weights, plan.decay, plan.gain, src)
+        src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
+        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, t, plan.alpha, plan.D_alpha, soe.weights, soe.rates, src)
+
+    return advance
+
+
+def _l1_graded_stepper(alpha: float, D_alpha: float, grid: Grid, c: np.ndarray, t: np.ndarray, source):
+    """L1 on non-uniform step times: the full flux history, O(n) per face and step."""
+    loops = _stepping.LOOPS
+    g_prev = np.diff(c) / grid.dz
+    Fh = np.zeros((t.size, grid.n_cells - 1))
+    empty = np.zeros((0, grid.n_cells))
+
+    def advance(n0, n1):
+        src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
+        return loops.run_l1_graded(c, g_prev, Fh, n0, n1, grid.dz, t, alpha, D_alpha, src)
 
     return advance
 
 
 def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, source, what: str):
-    """GL, L1, product: ``(I - W0 L) delta^n = lag delta^{n-1} + div(H^n + W0 g^{n-1}) + S^n``.
+    """GL, L1, product on a uniform grid:
+    ``(I - W0 L) delta^n = lag delta^{n-1} + div(H^n + W0 g^{n-1}) + S^n``.
 
     S^n: the step integral of the source for the one-step rules (GL, L1); for the
     BDF2 product rule ``2 dt/3 s(t_n)``, after a backward-Euler start with ``dt s(t_1)``.
     """
     loops = _stepping.LOOPS
     dt = plan.dt
+    t = dt * np.arange(n_steps + 1)
     G = np.zeros((n_steps + 1, grid.n_cells - 1))
     G[0] = np.diff(c) / grid.dz
     delta = np.zeros(grid.n_cells)
     empty = np.zeros((0, grid.n_cells))
 
     def integrals(n0, n1):
-        return _stepping.source_integrals(source, grid, dt, n0, n1)
+        return _stepping.source_integrals(source, grid, t, n0, n1)
 
     def values(weight):
-        return lambda n0, n1: weight * _stepping.source_values(source, grid, dt * np.arange(n0 + 1, n1 + 1))
+        return lambda n0, n1: weight * _stepping.source_values(source, grid, t[n0 + 1:n1 + 1])
 
     def stepper(p, source_rule):
         off = p.W[0]
@@ -184,42 +230,38 @@ def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, s
     return advance
 
 
-def _exponential_stepper(plan: ExponentialPlan, plan_for, grid: Grid, c: np.ndarray, n_steps: int, source, kernel):
-    """BDF2 in the flux with the exact exponential history; step 1 as geometric
-    backward-Euler sub-steps (plans from ``plan_for(h)``)."""
+def _exponential_stepper(plan: ExponentialPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source, what: str):
+    """Variable-step BDF2 in the flux with the exact exponential history, on the step
+    times ``t`` with step 1 replaced by geometric backward-Euler sub-steps."""
     loops = _stepping.LOOPS
-    dz, dt = grid.dz, plan.dt
+    # the implicit weight / w = local + sum_m w_m phi0_m(tau) is monotone in tau: check both ends
+    for tau in (float(np.min(np.diff(t))), float(np.max(np.diff(t)))):
+        phi0, _ = exponential_phi(plan.rates, tau)
+        _check(what, (plan.weights, plan.rates, phi0), plan.local + float(plan.weights @ phi0))
+    dz = grid.dz
+    stiffness = plan.local * (2.0 / dz) ** 2 + plan.stiffest_rate
+    subs = _stepping.start_substeps(float(t[1]), stiffness, t.size - 1)
+    t_start = np.concatenate([[0.0], np.cumsum(subs[:-1]), [t[1]]])
     g_prev = np.diff(c) / dz
     H = np.zeros((plan.n_modes, grid.n_cells - 1))
     delta = np.zeros(grid.n_cells)
     empty = np.zeros((0, grid.n_cells))
-
-    def stepper(p, w_flux, lag):
-        off = p.implicit_weight(w_flux)
-        _check(f"{kernel!r} under scheme 'exponential'", (p.weights, p.phi0, p.phi1), off)
-        cp, inv = loops.tridiag_factor(off, grid.n_cells, dz)
-        args = (dz, w_flux, lag, off, cp, inv, p.local, p.weights, p.decay, p.phi0, p.phi1)
-        return lambda n0, n1, src: loops.run_exponential(c, g_prev, H, delta, n0, n1, *args, src)
-
-    main = stepper(plan, 2.0 * dt / 3.0, 1.0 / 3.0)
-    stiffness = plan.local * (2.0 / dz) ** 2 + plan.stiffest_rate
-    subs = _stepping.start_substeps(dt, stiffness, n_steps)
-    first = [(h, stepper(plan if h == dt else plan_for(h), h, 0.0)) for h in subs]
+    args = (plan.local, plan.weights, plan.rates)
 
     def advance(n0, n1):
         if n0 == 0:
-            c_start, t = c.copy(), 0.0
-            for h, sub in first:
-                t += h
-                src = empty if source is None else h * _stepping.source_values(source, grid, [t])
-                status = sub(0, 1, src)
-                if status != _stepping.OK:
-                    return status
-            delta[:] = c - c_start  # BDF2 lags the whole first step
+            c_start = c.copy()
+            src = empty if source is None else _stepping.source_values(source, grid, t_start[1:])
+            status = loops.run_exponential(c, g_prev, H, delta, 0, len(subs), dz, t_start, len(subs), *args, src)
+            if status != _stepping.OK:
+                return 1
+            # BDF2 then lags the whole first step: measured second order this way, first
+            # order when the variable-step formula runs through the last sub-step instead
+            delta[:] = c - c_start
             n0 = 1
         if n1 <= n0:
             return _stepping.OK
-        src = empty if source is None else (2.0 * dt / 3.0) * _stepping.source_values(source, grid, dt * np.arange(n0 + 1, n1 + 1))
-        return main(n0, n1, src)
+        src = empty if source is None else _stepping.source_values(source, grid, t[n0 + 1:n1 + 1])
+        return loops.run_exponential(c, g_prev, H, delta, n0, n1, dz, t, 1, *args, src)
 
     return advance

@@ -49,7 +49,9 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
     k = _validate.positive("k", k)
     beta = _validate.positive("beta", beta)
     t_final, n_steps, dt_used = _stepping.step_count(t_final, dt)
-    saves = _stepping.save_steps(save_at, t_final, n_steps, dt_used)
+    t = dt_used * np.arange(n_steps + 1)
+    t[-1] = t_final
+    saves = _stepping.save_steps(save_at, t)
     cd = _stepping.initial_field("cd0", cd0, grid)
     cnd = _stepping.initial_field("cnd0", cnd0, grid)
     loops = _stepping.LOOPS
@@ -75,10 +77,10 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
         return main(n0, n1) if n1 > n0 else _stepping.OK
 
     snaps, wall = _stepping.run(
-        advance, lambda: (cd.copy(), cnd.copy()), grid, n_steps, dt_used, saves, progress=progress
+        advance, lambda: (cd.copy(), cnd.copy()), grid, t, saves, progress=progress
     )
     return TwoSpeciesSolution(
-        t=saves * dt_used,
+        t=t[saves],
         z=grid.z.copy(),
         cd=np.array([s[0] for s in snaps]),
         cnd=np.array([s[1] for s in snaps]),

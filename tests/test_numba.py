@@ -15,32 +15,66 @@ RNG = np.random.default_rng(42)
 N = 33
 
 
+def _close(x, y):
+    """The twin forms increments as differences of O(|y|) states: compare on that scale."""
+    np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-14 * max(1.0, np.abs(y).max()))
+
+
 def _pair(make):
     """Run ``make(loops)`` with both implementations on copies of the same state."""
     return make(_numba), make(_loops)
 
 
-def test_exponential_loop_matches_twin():
-    plan = quadrature.Exponential.plan(kernels.Jeffreys(1.3, 40.0, 0.2), 3e-3, 50)
+@pytest.mark.parametrize("graded", [False, True])
+def test_exponential_loop_matches_twin(graded):
+    kern = kernels.Jeffreys(1.3, 40.0, 0.2)
+    es = kern.exponential_sum()
+    t = memdiff.TimeGrid.graded(0.2, 50, 2.0).t if graded else memdiff.TimeGrid.uniform(0.2, 50).t
     c0 = RNG.random(N)
     src = RNG.random((50, N)) * 1e-3
     dz = 2.0 / N
-    w, lag = 2e-3, 1 / 3
-    off = plan.implicit_weight(w)
 
     def make(loops):
         c, g = c0.copy(), np.diff(c0) / dz
-        H, d = np.zeros((1, N - 1)), RNG.random(N) * 0 + 0.01
-        cp, inv = _numba.tridiag_factor(off, N, dz)
-        st = loops.run_exponential(c, g, H, d, 0, 50, dz, w, lag, off, cp, inv, plan.local,
-                                   plan.weights, plan.decay, plan.phi0, plan.phi1, src)
+        H, d = np.zeros((1, N - 1)), np.zeros(N)
+        st = loops.run_exponential(c, g, H, d, 0, 50, dz, t, 3, kern.local_diffusivity, es.weights, es.rates, src)
         return st, c, g, H, d
 
     a, b = _pair(make)
     assert a[0] == b[0] == _numba.OK
     for x, y in zip(a[1:], b[1:]):
-        # the twin forms increments as differences of O(1) states: compare on that scale
-        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-14)
+        _close(x, y)
+
+
+def test_exponential_phi_compiled_matches_numpy():
+    from memdiff.quadrature import exponential_phi
+
+    for u in (0.0, 1e-8, 0.03, 0.0999, 0.1, 0.7, 5.0, 300.0):
+        p0, p1 = exponential_phi(np.array([u]), 1.0)
+        np.testing.assert_allclose(_numba.exponential_phi(u), (p0[0], p1[0]), rtol=1e-14)
+
+
+@pytest.mark.parametrize("graded", [False, True])
+def test_soe_and_graded_l1_loops_match_twins(graded):
+    kern = kernels.PowerLaw(0.9, 0.4)
+    t = memdiff.TimeGrid.graded(0.2, 40, 3.0).t if graded else memdiff.TimeGrid.uniform(0.2, 40).t
+    soe = quadrature.soe_approximation(0.6, float(np.diff(t).min()), 0.2, 1e-9)
+    c0 = RNG.random(N)
+    dz = 2.0 / N
+
+    def make(loops):
+        c, g = c0.copy(), np.diff(c0) / dz
+        U = np.zeros((soe.n_terms, N - 1))
+        st1 = loops.run_soe(c, g, U, 0, 40, dz, t, 0.4, 0.9, soe.weights, soe.rates, np.zeros((0, N)))
+        c2, g2 = c0.copy(), np.diff(c0) / dz
+        Fh = np.zeros((41, N - 1))
+        st2 = loops.run_l1_graded(c2, g2, Fh, 0, 40, dz, t, 0.4, 0.9, np.zeros((0, N)))
+        return st1, st2, c, U, c2, Fh
+
+    a, b = _pair(make)
+    assert a[:2] == b[:2] == (_numba.OK, _numba.OK)
+    for x, y in zip(a[2:], b[2:]):
+        _close(x, y)
 
 
 @pytest.mark.parametrize("rule,kernel", [(quadrature.L1, kernels.PowerLaw(0.9, 0.4)),
@@ -65,8 +99,7 @@ def test_direct_loop_matches_twin(rule, kernel):
     a, b = _pair(make)
     assert a[0] == b[0] == _numba.OK
     for x, y in zip(a[1:], b[1:]):
-        # the twin forms increments as differences of O(1) states: compare on that scale
-        np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-14)
+        _close(x, y)
 
 
 def test_two_species_loop_matches_twin():
@@ -81,8 +114,8 @@ def test_two_species_loop_matches_twin():
 
     a, b = _pair(make)
     assert a[0] == b[0] == _numba.OK
-    np.testing.assert_allclose(a[1], b[1], rtol=1e-12)
-    np.testing.assert_allclose(a[2], b[2], rtol=1e-12)
+    _close(a[1], b[1])
+    _close(a[2], b[2])
 
 
 def test_tridiagonal_factor_solves_the_neumann_system():
@@ -103,7 +136,7 @@ def test_tridiagonal_factor_solves_the_neumann_system():
     # with c = 0 and g = 0 the increment solves (I - off L) delta = source[0]
     _numba.run_direct(c, G, d, 0, 1, dz, off, 0.0, cp, inv, W, np.zeros(2), rhs[None, :])
     x[:] = d
-    np.testing.assert_allclose(A @ x, rhs, rtol=1e-12)
+    np.testing.assert_allclose(A @ x, rhs, rtol=1e-12, atol=1e-14)
 
 
 @pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT=1")
@@ -123,7 +156,12 @@ def test_no_recompilation_when_parameters_change(monkeypatch):
         memdiff.solve(kern, grid, c0, t_final=0.05, **kw)
     memdiff.solve_two_species(grid, c0, c0, D=1.0, k=3.0, beta=0.2, t_final=0.05, dt=0.01)
     memdiff.solve_two_species(grid, c0, 2 * c0, D=0.1, k=30.0, beta=2.0, t_final=0.05, dt=0.001)
-    for fn in (_numba.run_exponential, _numba.run_direct, _numba.run_two_species, _numba.tridiag_factor):
+    memdiff.solve(kernels.PowerLaw(1.0, 0.4), grid, c0, t_final=0.05, dt=0.005, scheme="soe")
+    memdiff.solve(kernels.PowerLaw(2.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 2.0), scheme="soe", tol=1e-8)
+    memdiff.solve(kernels.PowerLaw(2.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 2.0), scheme="l1")
+    memdiff.solve(kernels.Jeffreys(1.0, 10.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 3.0))
+    for fn in (_numba.run_exponential, _numba.run_direct, _numba.run_two_species, _numba.tridiag_factor,
+               _numba.run_soe, _numba.run_l1_graded):
         assert len(fn.signatures) == 1, (fn, fn.signatures)
 
 

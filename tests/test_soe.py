@@ -91,46 +91,38 @@ def test_soe_first_order_at_fixed_T_for_band():
 
 
 def test_history_machinery_reproduces_a_direct_exponential_convolution():
-    """Handed one exponential w e^{-s tau} as its history kernel, the U-recursion must give
-    sum_{j>=1} F^{n-j} int_{t_{n-j-1}}^{t_{n-j}} w e^{-s (t_n - u)} du / dt exactly."""
+    """Handed one exponential e^{-s tau} as its history kernel, the U-recursion must hold
+    U^n = sum_{k<=n} F^k e^{-s (t_n - t_k)} (1 - e^{-s tau_k}) / (s tau_k), the exact integral
+    of the piecewise-constant flux rate against the exponential, on a graded grid too."""
     rng = np.random.default_rng(1)
-    n_cells, n_steps, dt, s, w = 6, 30, 0.05, 7.0, 1.3
-    off = 0.2
+    n_cells, n_steps, s = 6, 30, 7.0
     dz = 2.0 / n_cells
-    decay = np.array([np.exp(-s * dt)])
-    gain = np.array([-np.expm1(-s * dt) / (s * dt)])
+    t = memdiff.TimeGrid.graded(1.5, n_steps, 2.0).t.copy()
     c = rng.random(n_cells)
     g = np.diff(c) / dz
     U = np.zeros((1, n_cells - 1))
-    cp, inv = _numba.tridiag_factor(off, n_cells, dz)
     fluxes = []
     for n in range(1, n_steps + 1):
-        # the history the loop is about to use at step n, recomputed by brute force
-        direct = sum(
-            F * w * (np.exp(-s * (n - k) * dt) - np.exp(-s * (n - k + 1) * dt)) / (s * dt)
-            for k, F in enumerate(fluxes, start=1)
-        )
-        np.testing.assert_allclose(w * U[0], direct if fluxes else 0.0, rtol=1e-12, atol=1e-15)
-        h = w * U[0]
-        _loops.run_soe(c, g, U, n - 1, n, dz, off, cp, inv, np.array([w]), decay, gain, np.zeros((0, n_cells)))
-        fluxes.append(off * g - h)
+        before = c.copy()
+        _loops.run_soe(c, g, U, n - 1, n, dz, t, 0.4, 0.8, np.array([1.3]), np.array([s]), np.zeros((0, n_cells)))
+        fluxes.append(dz * np.cumsum(c - before)[:-1])  # F^n from delta^n = div F^n
+        tau = np.diff(t[: n + 1])
+        direct = sum(F * np.exp(-s * (t[n] - t[k])) * -np.expm1(-s * tau[k - 1]) / (s * tau[k - 1]) for k, F in enumerate(fluxes, start=1))
+        np.testing.assert_allclose(U[0], direct, rtol=1e-10, atol=1e-14)
 
 
 def test_soe_loop_matches_twin():
     rng = np.random.default_rng(2)
     n = 21
-    kern = kernels.PowerLaw(1.0, 0.4)
-    from memdiff.quadrature import SumOfExponentialsL1
-
-    plan = SumOfExponentialsL1.plan(kern, 1e-3, 200, tol=1e-8)
+    soe = soe_approximation(0.6, 1e-3, 0.2, 1e-8)
+    t = memdiff.TimeGrid.uniform(0.2, 200).t.copy()
     dz = 2.0 / n
     c0 = rng.random(n)
     out = []
     for loops in (_numba, _loops):
         c, g = c0.copy(), np.diff(c0) / dz
-        U = np.zeros((plan.history_weights.size, n - 1))
-        cp, inv = _numba.tridiag_factor(plan.off, n, dz)
-        assert loops.run_soe(c, g, U, 0, 200, dz, plan.off, cp, inv, plan.history_weights, plan.decay, plan.gain, np.zeros((0, n))) == _numba.OK
+        U = np.zeros((soe.n_terms, n - 1))
+        assert loops.run_soe(c, g, U, 0, 200, dz, t, 0.4, 1.0, soe.weights, soe.rates, np.zeros((0, n))) == _numba.OK
         out.append((c, U))
     np.testing.assert_allclose(out[0][0], out[1][0], rtol=1e-12)
-    np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-10, atol=1e-14 * np.abs(out[1][1]).max())

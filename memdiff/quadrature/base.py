@@ -22,39 +22,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from .._loops import exponential_phi
 from ..kernels import MemoryKernel
 
 __all__ = ["ConvolutionRule", "ExponentialPlan", "DirectPlan", "exponential_phi"]
-
-
-def exponential_phi(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    r"""Exact weights of a piecewise-linear g against :math:`e^{-a(t_n-s)}` over one step:
-
-    .. math::
-
-        \int_{t_{n-1}}^{t_n} e^{-a(t_n-s)} g(s)\,ds = \varphi_1 g^{n-1} + \varphi_0 g^n,\quad
-        \varphi_0 = \Delta t\,\frac{u-1+e^{-u}}{u^2},\quad
-        \varphi_1 = \Delta t\,\frac{1-(1+u)e^{-u}}{u^2},\quad u = a\Delta t,
-
-    with Taylor series for small u (no cancellation).
-    """
-    u = np.asarray(rates, dtype=float) * dt
-    small = u < 0.1
-    us = np.where(small, u, 0.0)
-    ul = np.where(small, 1.0, u)
-    # sum_k (-u)^k/(k+2)!  and  sum_k (-1)^k (k+1) u^k/(k+2)!, 12 terms: error < 0.1^12/14!
-    phi0_s = np.zeros_like(u)
-    phi1_s = np.zeros_like(u)
-    fact = 2.0
-    for k in range(12):
-        term = (-us) ** k / fact
-        phi0_s += term
-        phi1_s += (k + 1) * term
-        fact *= k + 3
-    e = np.exp(-ul)
-    phi0_l = (ul - 1.0 + e) / ul**2
-    phi1_l = (1.0 - (1.0 + ul) * e) / ul**2
-    return dt * np.where(small, phi0_s, phi0_l), dt * np.where(small, phi1_s, phi1_l)
 
 
 @dataclass(frozen=True)

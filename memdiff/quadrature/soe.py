@@ -149,33 +149,28 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
 
 @dataclass(frozen=True)
 class SOEPlan:
-    r"""Fast L1: face fluxes :math:`F^n = \mu D_\alpha g^n - \sum_i \eta_i U_i^n`,
-    :math:`U_i^{n+1} = e^{-s_i\Delta t}\,(U_i^n + \gamma_i F^n)`, O(M) per face and step.
+    r"""Fast L1 on any step times: the SOE of the L1 history kernel
+    :math:`\tau^{-\alpha}/\Gamma(1-\alpha)` on [smallest step, T], and the power law's parameters.
+    The solver advances M exponential modes per face (see ``memdiff._numba.run_soe``)."""
 
-    ``off`` = μD_α = Γ(2-α)Δt^α D_α (the implicit weight); ``history_weights`` η_i =
-    Γ(2-α)Δt^α w_i; ``decay`` :math:`e^{-s_i\Delta t}`; ``gain`` γ_i = (1 - e^{-s_iΔt})/(s_iΔt).
-    """
-
-    dt: float
-    off: float
-    history_weights: np.ndarray
-    decay: np.ndarray
-    gain: np.ndarray
+    alpha: float
+    D_alpha: float
     soe: SOEApproximation
 
 
 class SumOfExponentialsL1(ConvolutionRule):
     r"""The L1 scheme with its history evaluated by a sum of exponentials ("fast L1").
 
-    L1's history :math:`\sum_{j\ge1} b_j F^{n-j}` is the convolution of the piecewise-constant
+    L1's history :math:`\sum_{k<n} a_{n,k} F^k` is the convolution of the piecewise-constant
     flux rate with :math:`\tau^{-\alpha}/\Gamma(1-\alpha)`, the RL kernel of order 1-α, over lags
-    τ in [Δt, t_n]. Replacing that kernel by its SOE on [Δt, T] gives the same scheme as
+    τ in [τ_n, t_n]. Replacing that kernel by its SOE on [min τ, T] gives the same scheme as
     ``"l1"`` up to the SOE tolerance, at O(M) work and memory per face and step instead
-    of O(n). The last step is treated exactly (it is the implicit weight).
+    of O(n), on uniform and graded time grids. The last step is treated exactly (it is
+    the implicit weight).
     """
 
     name = "soe"
-    order = "as l1: 2-alpha (smooth in time); 1 (non-smooth data, fixed t)"
+    order = "as l1: 2-alpha (smooth in time or graded grid); 1 (non-smooth data, uniform grid)"
     default_tol = 1e-10
 
     @classmethod
@@ -183,22 +178,15 @@ class SumOfExponentialsL1(ConvolutionRule):
         return kernel.riemann_liouville is not None
 
     @classmethod
-    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int, tol: float | None = None) -> SOEPlan:
+    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int, tol: float | None = None,
+             t_final: float | None = None) -> SOEPlan:
+        """``dt`` is the smallest step, ``t_final`` the end (default ``dt * n_steps``)."""
         rl = kernel.riemann_liouville
         a = rl.alpha
         tol = cls.default_tol if tol is None else tol
-        t_final = dt * n_steps
-        scale = math.gamma(2.0 - a) * dt**a
-        if n_steps < 2:  # no history at all
+        t_final = dt * n_steps if t_final is None else t_final
+        if n_steps < 2 or not dt < t_final:  # one step: no history at all
             soe = SOEApproximation(np.zeros(0), np.zeros(0), 1.0 - a, dt, t_final, tol, 0.0)
         else:
             soe = soe_approximation(1.0 - a, dt, t_final, tol)
-        u = soe.rates * dt
-        return SOEPlan(
-            dt=dt,
-            off=scale * rl.D_alpha,
-            history_weights=scale * soe.weights,
-            decay=np.exp(-u),
-            gain=np.where(u > 1e-12, -np.expm1(-u) / np.where(u > 1e-12, u, 1.0), 1.0 - 0.5 * u),
-            soe=soe,
-        )
+        return SOEPlan(alpha=a, D_alpha=rl.D_alpha, soe=soe)
