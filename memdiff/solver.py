@@ -161,10 +161,11 @@ def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source
     g_prev = np.diff(c) / grid.dz
     U = np.zeros((soe.n_terms, grid.n_cells - 1))
     empty = np.zeros((0, grid.n_cells))
+    weights, rates = soe.weights.copy(), soe.rates.copy()  # writable: one numba signature
 
     def advance(n0, n1):
         src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
-        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, t, plan.alpha, plan.D_alpha, soe.weights, soe.rates, src)
+        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, t, plan.alpha, plan.D_alpha, weights, rates, src)
 
     return advance
 

@@ -29,7 +29,7 @@ def _pair(make):
 def test_exponential_loop_matches_twin(graded):
     kern = kernels.Jeffreys(1.3, 40.0, 0.2)
     es = kern.exponential_sum()
-    t = memdiff.TimeGrid.graded(0.2, 50, 2.0).t if graded else memdiff.TimeGrid.uniform(0.2, 50).t
+    t = (memdiff.TimeGrid.graded(0.2, 50, 2.0) if graded else memdiff.TimeGrid.uniform(0.2, 50)).t.copy()
     c0 = RNG.random(N)
     src = RNG.random((50, N)) * 1e-3
     dz = 2.0 / N
@@ -57,7 +57,7 @@ def test_exponential_phi_compiled_matches_numpy():
 @pytest.mark.parametrize("graded", [False, True])
 def test_soe_and_graded_l1_loops_match_twins(graded):
     kern = kernels.PowerLaw(0.9, 0.4)
-    t = memdiff.TimeGrid.graded(0.2, 40, 3.0).t if graded else memdiff.TimeGrid.uniform(0.2, 40).t
+    t = (memdiff.TimeGrid.graded(0.2, 40, 3.0) if graded else memdiff.TimeGrid.uniform(0.2, 40)).t.copy()
     soe = quadrature.soe_approximation(0.6, float(np.diff(t).min()), 0.2, 1e-9)
     c0 = RNG.random(N)
     dz = 2.0 / N
@@ -65,7 +65,7 @@ def test_soe_and_graded_l1_loops_match_twins(graded):
     def make(loops):
         c, g = c0.copy(), np.diff(c0) / dz
         U = np.zeros((soe.n_terms, N - 1))
-        st1 = loops.run_soe(c, g, U, 0, 40, dz, t, 0.4, 0.9, soe.weights, soe.rates, np.zeros((0, N)))
+        st1 = loops.run_soe(c, g, U, 0, 40, dz, t, 0.4, 0.9, soe.weights.copy(), soe.rates.copy(), np.zeros((0, N)))
         c2, g2 = c0.copy(), np.diff(c0) / dz
         Fh = np.zeros((41, N - 1))
         st2 = loops.run_l1_graded(c2, g2, Fh, 0, 40, dz, t, 0.4, 0.9, np.zeros((0, N)))
@@ -152,17 +152,24 @@ def test_no_recompilation_when_parameters_change(monkeypatch):
         (kernels.PowerLaw(2.0, 0.8), dict(dt=0.002, scheme="l1", source=lambda t, z: t + 0 * z)),
         (kernels.Jeffreys(1.0, 10.0, 0.7), dict(dt=0.004, scheme="product")),
     ]
-    for kern, kw in runs:
-        memdiff.solve(kern, grid, c0, t_final=0.05, **kw)
-    memdiff.solve_two_species(grid, c0, c0, D=1.0, k=3.0, beta=0.2, t_final=0.05, dt=0.01)
-    memdiff.solve_two_species(grid, c0, 2 * c0, D=0.1, k=30.0, beta=2.0, t_final=0.05, dt=0.001)
-    memdiff.solve(kernels.PowerLaw(1.0, 0.4), grid, c0, t_final=0.05, dt=0.005, scheme="soe")
-    memdiff.solve(kernels.PowerLaw(2.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 2.0), scheme="soe", tol=1e-8)
-    memdiff.solve(kernels.PowerLaw(2.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 2.0), scheme="l1")
-    memdiff.solve(kernels.Jeffreys(1.0, 10.0, 0.7), grid, c0, time_grid=memdiff.TimeGrid.graded(0.05, 10, 3.0))
-    for fn in (_numba.run_exponential, _numba.run_direct, _numba.run_two_species, _numba.tridiag_factor,
-               _numba.run_soe, _numba.run_l1_graded):
-        assert len(fn.signatures) == 1, (fn, fn.signatures)
+    loops = (_numba.run_exponential, _numba.run_direct, _numba.run_two_species, _numba.tridiag_factor,
+             _numba.run_soe, _numba.run_l1_graded)
+
+    def everything(scale):
+        for kern, kw in runs:
+            memdiff.solve(kern, grid, c0, t_final=0.05, **kw)
+        memdiff.solve_two_species(grid, c0, c0, D=1.0 * scale, k=3.0, beta=0.2, t_final=0.05, dt=0.01 / scale)
+        memdiff.solve(kernels.PowerLaw(1.0, 0.4 * scale), grid, c0, t_final=0.05, dt=0.005 / scale, scheme="soe")
+        tg = memdiff.TimeGrid.graded(0.05, 10, 2.0 * scale)
+        memdiff.solve(kernels.PowerLaw(2.0, 0.7 / scale), grid, c0, time_grid=tg, scheme="soe", tol=1e-8)
+        memdiff.solve(kernels.PowerLaw(2.0, 0.7 / scale), grid, c0, time_grid=tg, scheme="l1")
+        memdiff.solve(kernels.Jeffreys(1.0, 10.0 * scale, 0.7), grid, c0, time_grid=tg)
+
+    everything(1.0)
+    before = [len(fn.signatures) for fn in loops]
+    everything(1.3)  # new dt, alpha, beta, k, grading
+    assert [len(fn.signatures) for fn in loops] == before
+    assert all(n == 1 for n in before), dict(zip([f.__name__ for f in loops], before))
 
 
 def test_solver_end_to_end_with_numpy_twins(monkeypatch):

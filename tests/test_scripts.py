@@ -36,3 +36,17 @@ def test_solver_benchmark_quick(tmp_path):
     assert {row["case"] for row in result["results"]} == {"jeffreys exponential", "power law gl (direct sums)", "power law l1 (direct sums)"}
     assert all(row["median_s"] > 0 for row in result["results"])
     assert result["machine"]["numba"]
+
+
+def test_history_benchmark_quick(tmp_path):
+    out = tmp_path / "history.json"
+    r = _run(ROOT / "experiments" / "bench" / "run.py", "--quick", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    res = json.loads(out.read_text())
+    assert res["soe_vs_l1"]["within_bound"]
+    assert res["soe_long"]["n_terms"] <= 50
+    rows = res["pycaputo"]["rows"]
+    # the same L1 scheme on the same system: errors agree
+    for row in rows:
+        assert abs(row["memdiff_l1_error"] - row["pycaputo_error"]) <= 0.1 * row["pycaputo_error"]
+    assert 0 < res["throughput"]["fraction_of_peak"] <= 1.5

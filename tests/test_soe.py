@@ -122,7 +122,7 @@ def test_soe_loop_matches_twin():
     for loops in (_numba, _loops):
         c, g = c0.copy(), np.diff(c0) / dz
         U = np.zeros((soe.n_terms, n - 1))
-        assert loops.run_soe(c, g, U, 0, 200, dz, t, 0.4, 1.0, soe.weights, soe.rates, np.zeros((0, n))) == _numba.OK
+        assert loops.run_soe(c, g, U, 0, 200, dz, t, 0.4, 1.0, soe.weights.copy(), soe.rates.copy(), np.zeros((0, n))) == _numba.OK
         out.append((c, U))
     np.testing.assert_allclose(out[0][0], out[1][0], rtol=1e-12)
     np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-10, atol=1e-14 * np.abs(out[1][1]).max())

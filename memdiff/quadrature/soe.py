@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import lstsq, qr
@@ -54,6 +55,12 @@ class SOEApproximation:
     t_final: float
     tol: float
     max_rel_error: float
+
+    def __post_init__(self) -> None:
+        for name in ("rates", "weights"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)  # instances are cached and shared
+            object.__setattr__(self, name, arr)
 
     @property
     def n_terms(self) -> int:
@@ -109,19 +116,26 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     SOEApproximation
         With its measured ``max_rel_error`` (<= ``tol``).
     """
+    # validated here, built (and cached: sweeps reuse the same grids) below
     alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0)
     dt = _validate.positive("dt", dt)
     t_final = _validate.positive("t_final", t_final)
     tol = _validate.in_interval("tol", tol, 0.0, 1.0)
     if not dt < t_final:
         raise ValueError(f"dt must be < t_final = {t_final:g}, got {dt!r}")
+    return _build(alpha, dt, t_final, tol)
+
+
+@lru_cache(maxsize=64)
+def _build(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximation:
+    """Build the SOE (cached); see :func:`soe_approximation`."""
     s, w = _trapezoid_sum(alpha, dt, t_final, 0.1 * tol)
     t = _log_grid(dt, t_final, _FIT_POINTS)
     t_check = _log_grid(dt, t_final, _CHECK_POINTS)
     k = t ** (alpha - 1.0) / math.gamma(alpha)
     k_check = t_check ** (alpha - 1.0) / math.gamma(alpha)
     A = np.exp(-np.outer(t, s)) * w / k[:, None]
-    _, _, order = qr(A, mode="economic", pivoting=True)
+    _, R, order = qr(A, mode="economic", pivoting=True)
     ones = np.ones(t.size)
 
     def fit(r):
@@ -133,7 +147,9 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
 
     # the fewest pivoted columns that meet tol (the error is not monotone in r: scan up)
     best = None
-    for r in range(1, s.size + 1):
+    # columns beyond those with |R_rr| > tol |R_00| add less than tol: start a little below that
+    r_start = max(1, int(np.sum(np.abs(np.diag(R)) > tol * abs(R[0, 0]))) - 12)
+    for r in range(r_start, s.size + 1):
         cand = fit(r)
         if cand[2] <= tol:
             best = cand
