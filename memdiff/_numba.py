@@ -231,6 +231,40 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     return OK
 
 
+@njit(cache=True, inline="always")
+def _flux_step(c, g_prev, hist, off, dz, cp, inv, source, row, flux):
+    """One step of ``delta = div F + S``, ``F = off g^new - hist`` (the flux-form L1 family):
+    forward elimination of ``(I - off L) delta = div(off g_prev - hist) + S``, then
+    back-substitution that updates ``c``, ``g_prev`` and writes ``flux``. Returns sum(c)."""
+    n = c.size
+    inv_dz = 1.0 / dz
+    lower = -off * inv_dz * inv_dz
+    y = np.empty(n)
+    left = 0.0
+    for i in range(n):
+        right = off * g_prev[i] - hist[i] if i < n - 1 else 0.0
+        r = (right - left) * inv_dz
+        if row >= 0:
+            r += source[row, i]
+        left = right
+        if i == 0:
+            y[i] = r * inv[i]
+        else:
+            y[i] = (r - lower * y[i - 1]) * inv[i]
+    total = 0.0
+    d_next = 0.0
+    for i in range(n - 1, -1, -1):
+        d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
+        c[i] += d
+        total += c[i]
+        d_next = d
+        if i < n - 1:
+            g = (c[i + 1] - c[i]) * inv_dz
+            flux[i] = off * g - hist[i]
+            g_prev[i] = g
+    return total
+
+
 @njit(cache=True)
 def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
     """Steps n0+1 .. n1 on the step times ``t`` of the fast L1 scheme in flux form:
@@ -245,19 +279,16 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     """
     n = c.size
     M = weights.size
-    y = np.empty(n)
     hist = np.empty(n - 1)
+    flux = np.empty(n - 1)
     decay = np.empty(M)
     gain = np.empty(M)
     cp = np.empty(n)
     inv = np.empty(n)
-    inv_dz = 1.0 / dz
-    has_source = source.shape[0] > 0
     g2a = math.gamma(2.0 - alpha)
     last_tau = -1.0
     off = 0.0
     scale = 0.0
-    lower = 0.0
     for step in range(n0, n1):
         tau = t[step + 1] - t[step]
         if tau != last_tau:
@@ -270,39 +301,17 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
             cpf, invf = tridiag_factor(off, n, dz)
             cp[:] = cpf
             inv[:] = invf
-            lower = -off * inv_dz * inv_dz
             last_tau = tau
-        left = 0.0
-        for i in range(n):
-            if i < n - 1:
-                acc = 0.0
-                for m in range(M):
-                    acc += weights[m] * decay[m] * U[m, i]
-                hist[i] = scale * acc
-                right = off * g_prev[i] - hist[i]
-            else:
-                right = 0.0
-            r = (right - left) * inv_dz
-            if has_source:
-                r += source[step - n0, i]
-            left = right
-            if i == 0:
-                y[i] = r * inv[i]
-            else:
-                y[i] = (r - lower * y[i - 1]) * inv[i]
-        total = 0.0
-        d_next = 0.0
-        for i in range(n - 1, -1, -1):
-            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
-            c[i] += d
-            total += c[i]
-            d_next = d
-            if i < n - 1:
-                g = (c[i + 1] - c[i]) * inv_dz
-                F = off * g - hist[i]
-                for m in range(M):
-                    U[m, i] = decay[m] * U[m, i] + gain[m] * F
-                g_prev[i] = g
+        for i in range(n - 1):
+            acc = 0.0
+            for m in range(M):
+                acc += weights[m] * decay[m] * U[m, i]
+            hist[i] = scale * acc
+        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux)
+        for i in range(n - 1):
+            F = flux[i]
+            for m in range(M):
+                U[m, i] = decay[m] * U[m, i] + gain[m] * F
         if not np.isfinite(total):
             return step + 1
     return OK
@@ -317,48 +326,22 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
     ``Fh`` (N+1, n-1) keeps every face flux (row k = F^k). O(n) per face and step.
     """
     n = c.size
-    y = np.empty(n)
     hist = np.empty(n - 1)
-    inv_dz = 1.0 / dz
-    has_source = source.shape[0] > 0
     g2a = math.gamma(2.0 - alpha)
     b = 1.0 - alpha
     for step in range(n0, n1):
         m_ = step + 1
         tn = t[m_]
-        tau = tn - t[m_ - 1]
-        ann = tau ** (-alpha) / g2a
+        ann = (tn - t[m_ - 1]) ** (-alpha) / g2a
         off = D_alpha / ann
         cp, inv = tridiag_factor(off, n, dz)
-        lower = -off * inv_dz * inv_dz
         for f in range(n - 1):
             hist[f] = 0.0
         for k in range(1, m_):
             a = ((tn - t[k - 1]) ** b - (tn - t[k]) ** b) / (g2a * (t[k] - t[k - 1])) / ann
             for f in range(n - 1):
                 hist[f] += a * Fh[k, f]
-        left = 0.0
-        for i in range(n):
-            right = off * g_prev[i] - hist[i] if i < n - 1 else 0.0
-            r = (right - left) * inv_dz
-            if has_source:
-                r += source[step - n0, i]
-            left = right
-            if i == 0:
-                y[i] = r * inv[i]
-            else:
-                y[i] = (r - lower * y[i - 1]) * inv[i]
-        total = 0.0
-        d_next = 0.0
-        for i in range(n - 1, -1, -1):
-            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
-            c[i] += d
-            total += c[i]
-            d_next = d
-            if i < n - 1:
-                g = (c[i + 1] - c[i]) * inv_dz
-                Fh[m_, i] = off * g - hist[i]
-                g_prev[i] = g
+        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, Fh[m_])
         if not np.isfinite(total):
             return m_
     return OK
