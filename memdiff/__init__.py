@@ -4,7 +4,7 @@ Fickian, Jeffreys-type (exponential memory) and fractional (power-law memory)
 axial diffusion of grains in a rotating drum, after Christov & Stone.
 """
 
-from . import exact, kernels, quadrature
+from . import analysis, exact, kernels, quadrature
 from ._stepping import NonFiniteStateError
 from ._version import __version__
 from .exact import mittag_leffler
@@ -23,6 +23,7 @@ __all__ = [
     "TumblerParameters",
     "TwoSpeciesSolution",
     "__version__",
+    "analysis",
     "exact",
     "kernels",
     "mittag_leffler",

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate
+from .analysis.moments import moments
 from .grid import Grid
 from .kernels import MemoryKernel
 from .timegrid import TimeGrid
@@ -15,11 +16,8 @@ __all__ = ["Solution", "TwoSpeciesSolution"]
 
 
 def _moments(z: np.ndarray, c: np.ndarray, dz: float):
-    mass = c.sum(axis=-1) * dz
-    with np.errstate(invalid="ignore", divide="ignore"):
-        centroid = (c * z).sum(axis=-1) * dz / mass
-        msd = (c * (z[None, :] - centroid[:, None]) ** 2).sum(axis=-1) * dz / mass
-    return mass, centroid, msd
+    m = moments(z, c, dz)
+    return m.mass, m.mean, m.variance
 
 
 def _interpolate(t_saved: np.ndarray, fields: np.ndarray, t) -> np.ndarray:

@@ -1,0 +1,137 @@
+r"""Scaling analysis of MSD curves: local exponents, power-law fits, and the closed forms
+of the three models on the infinite line (DESIGN §4):
+
+.. math::
+
+    \text{Fickian: } 2Dt,\qquad
+    \text{Jeffreys (mobile species): } 2D_F t + 2(D - D_F)\frac{1-e^{-at}}{a},\ a = k(1+\beta),
+    \ D_F = \frac{D\beta}{1+\beta},\qquad
+    \text{fractional: } \frac{2D_\alpha t^\alpha}{\Gamma(1+\alpha)}.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _validate
+
+__all__ = ["PowerLawFit", "fit_power_law", "local_exponent", "msd_fickian", "msd_fractional", "msd_jeffreys",
+           "local_exponent_jeffreys"]
+
+
+def _times(t):
+    t = _validate.real_array("t", t, ndim=(0, 1))
+    if np.any(t < 0):
+        raise ValueError(f"t must be >= 0, got {float(t[t < 0].ravel()[0])!r}")
+    return t
+
+
+def msd_fickian(t, *, D) -> np.ndarray:
+    """:math:`2Dt`."""
+    return 2.0 * _validate.positive("D", D) * _times(t)
+
+
+def msd_fractional(t, *, D_alpha, alpha) -> np.ndarray:
+    r""":math:`2D_\alpha t^\alpha/\Gamma(1+\alpha)`, the MSD of Eq. ``tfrac_de`` from a point source."""
+    D_alpha = _validate.positive("D_alpha", D_alpha)
+    alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0, closed="right")
+    return 2.0 * D_alpha * _times(t) ** alpha / math.gamma(1.0 + alpha)
+
+
+def msd_jeffreys(t, *, D, k, beta) -> np.ndarray:
+    r"""MSD of the diffusing species for a point source tagged in equilibrium partition:
+    :math:`2D_F t + 2(D-D_F)(1-e^{-at})/a`, :math:`a = k(1+\beta)`. It starts as :math:`2Dt` and
+    ends as :math:`2D_F t + 2(D-D_F)/a`. The MSD of all tagged grains is exactly :math:`2D_F t`."""
+    D = _validate.positive("D", D)
+    k = _validate.positive("k", k)
+    beta = _validate.positive("beta", beta)
+    t = _times(t)
+    a = k * (1.0 + beta)
+    D_F = D * beta / (1.0 + beta)
+    return 2.0 * D_F * t - 2.0 * (D - D_F) * np.expm1(-a * t) / a
+
+
+def local_exponent_jeffreys(t, *, D, k, beta) -> np.ndarray:
+    r"""The exact :math:`d\ln\mathrm{MSD}/d\ln t` of :func:`msd_jeffreys`."""
+    t = _times(t)
+    a = k * (1.0 + beta)
+    D_F = D * beta / (1.0 + beta)
+    num = t * (2.0 * D_F + 2.0 * (D - D_F) * np.exp(-a * t))
+    return num / msd_jeffreys(t, D=D, k=k, beta=beta)
+
+
+def local_exponent(t, msd, *, window=5) -> np.ndarray:
+    r""":math:`d\ln\mathrm{MSD}/d\ln t` by local least squares in log-log space.
+
+    Each point's slope is the least-squares line through the ``window`` nearest points
+    (by index; shrinking at the ends), so uniform and log-spaced t both work and
+    noise is averaged. ``window=3`` is the centred difference on a non-uniform grid.
+    Points with t <= 0 or MSD <= 0 give NaN.
+    """
+    t = _validate.real_array("t", t, ndim=(1,))
+    m = _validate.real_array("msd", msd, ndim=(1,))
+    if t.shape != m.shape:
+        raise ValueError(f"t and msd must have the same shape, got {t.shape} and {m.shape}")
+    window = _validate.positive_int("window", window, minimum=3)
+    ok = (t > 0) & (m > 0)
+    out = np.full(t.shape, np.nan)
+    x = np.log(t[ok])
+    y = np.log(m[ok])
+    n = x.size
+    h = window // 2
+    for i in range(n):
+        lo, hi = max(0, i - h), min(n, i + h + 1)
+        if hi - lo < 2:
+            continue
+        xs, ys = x[lo:hi], y[lo:hi]
+        xm = xs - xs.mean()
+        out[np.flatnonzero(ok)[i]] = (xm @ (ys - ys.mean())) / (xm @ xm)
+    return out
+
+
+@dataclass(frozen=True)
+class PowerLawFit:
+    r"""MSD ≈ ``prefactor`` · t^``exponent`` over [``t_min``, ``t_max``] (least squares in log-log).
+
+    ``stderr`` is the standard error of the exponent from the residuals (it assumes
+    independent log-errors of equal size); ``n_points`` the points used.
+    """
+
+    exponent: float
+    prefactor: float
+    stderr: float
+    n_points: int
+    t_min: float
+    t_max: float
+
+    def __call__(self, t) -> np.ndarray:
+        return self.prefactor * np.asarray(t, dtype=float) ** self.exponent
+
+
+def fit_power_law(t, msd, *, t_min, t_max) -> PowerLawFit:
+    """Fit MSD = A t^γ on the window ``t_min <= t <= t_max``: the exponent an experimenter
+    would report from that observation window."""
+    t = _validate.real_array("t", t, ndim=(1,))
+    m = _validate.real_array("msd", msd, ndim=(1,))
+    if t.shape != m.shape:
+        raise ValueError(f"t and msd must have the same shape, got {t.shape} and {m.shape}")
+    t_min = _validate.positive("t_min", t_min)
+    t_max = _validate.positive("t_max", t_max)
+    if not t_min < t_max:
+        raise ValueError(f"t_min must be < t_max = {t_max:g}, got {t_min!r}")
+    sel = (t >= t_min) & (t <= t_max)
+    if sel.sum() < 3:
+        raise ValueError(f"the window [{t_min:g}, {t_max:g}] holds {int(sel.sum())} points; at least 3 are needed")
+    if np.any(m[sel] <= 0):
+        raise ValueError("msd must be > 0 in the fit window (a power law is fitted in log-log)")
+    x, y = np.log(t[sel]), np.log(m[sel])
+    slope, intercept = np.polyfit(x, y, 1)
+    n = x.size
+    resid = y - (slope * x + intercept)
+    s2 = float(resid @ resid) / (n - 2) if n > 2 else 0.0
+    sxx = float(((x - x.mean()) ** 2).sum())
+    return PowerLawFit(exponent=float(slope), prefactor=float(np.exp(intercept)),
+                       stderr=math.sqrt(s2 / sxx), n_points=int(n), t_min=t_min, t_max=t_max)
