@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+from pathlib import Path
 
 from ._version import __version__
 from .params import TumblerParameters
@@ -26,6 +28,33 @@ def _cmd_params(args: argparse.Namespace) -> int:
     print("Derived numbers (Eq. beta, Eq. k as published, Da = D/(k L^2)):")
     for name, value in p.summary().items():
         print(f"  {name:<22s} {value:.6g}")
+    return 0
+
+
+FIGURES = ("fig2_published", "fig2_consistent", "fig3_kernels", "fig4_msd", "fig5_apparent_exponent")
+
+
+def _figure_dir() -> Path:
+    here = Path(__file__).resolve().parents[1] / "paper_figs"
+    if not (here / "fig2_published.py").exists():
+        raise ValueError(f"the figure scripts are not next to this installation ({here}); "
+                         "run from a source checkout installed with 'pip install -e .'")
+    return here
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    import importlib
+
+    folder = _figure_dir()
+    sys.path.insert(0, str(folder))
+    try:
+        for name in FIGURES:
+            t0 = time.perf_counter()
+            module = importlib.import_module(name)
+            path = module.main(["--out", str(args.out), "--format", args.format] + (["--quick"] if args.quick else []))
+            print(f"{path}  ({time.perf_counter() - t0:.1f} s)")
+    finally:
+        sys.path.remove(str(folder))
     return 0
 
 
@@ -54,6 +83,17 @@ def build_parser() -> argparse.ArgumentParser:
     ):
         p.add_argument(f"--{name}", type=float, default=None, help=unit)
     p.set_defaults(func=_cmd_params)
+
+    f = sub.add_parser(
+        "figures",
+        help="reproduce the paper's figures and the model comparisons",
+        description="Render Fig. 2 as published and as the two-species model gives it, the kernels "
+        "(Fig. 3), the MSD comparison and the apparent-exponent map.",
+    )
+    f.add_argument("--out", type=Path, default=Path("figures"), help="output directory (default ./figures)")
+    f.add_argument("--format", choices=("png", "pdf"), default="png")
+    f.add_argument("--quick", action="store_true", help="reduced resolution, seconds")
+    f.set_defaults(func=_cmd_figures)
     return parser
 
 
