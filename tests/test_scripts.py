@@ -50,3 +50,14 @@ def test_history_benchmark_quick(tmp_path):
     for row in rows:
         assert abs(row["memdiff_l1_error"] - row["pycaputo_error"]) <= 0.1 * row["pycaputo_error"]
     assert 0 < res["throughput"]["fraction_of_peak"] <= 1.5
+
+
+@pytest.mark.parametrize("script", ["convergence.py", "msd_tumbler.py", "apparent_exponent.py"])
+def test_experiment_scripts_quick(script, tmp_path):
+    args = ["--quick", "--out", str(tmp_path)]
+    if script == "convergence.py":
+        args += ["--doc", str(tmp_path / "convergence.md")]
+    r = _run(ROOT / "experiments" / script, *args)
+    assert r.returncode == 0, r.stderr
+    assert str(tmp_path) in r.stdout
+    assert any(tmp_path.iterdir())

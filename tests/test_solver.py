@@ -104,11 +104,11 @@ class SameKernelNoSum(TwoExponential):
 def test_user_kernel_product_and_exponential_agree():
     """Both rules converge at second order to the same space-discrete solution (per-mode
     matrix exponential of the 3x3 memory system), so they agree to their time error."""
-    kern = TwoExponential(D=1.0, k1=8.0, a1=12.0, k2=1.5, a2=2.0)
+    kern = TwoExponential(D=1.0, k1=8.0, a1=12.0, k2=0.5, a2=2.0)
     grid = memdiff.Grid(40)
     c0 = 1.0 + np.cos(np.pi * grid.z) + 0.5 * np.cos(2 * np.pi * grid.z)
     T = 0.3
-    ref = semi_discrete(c0, 40, 1.0, T, memory_mode_factor(1.0, [-8.0, -1.5], [12.0, 2.0]))
+    ref = semi_discrete(c0, 40, 1.0, T, memory_mode_factor(1.0, [-8.0, -0.5], [12.0, 2.0]))
     steps = np.array([40, 80, 160, 320])
     final = {}
     for scheme in ("exponential", "product"):
@@ -126,10 +126,10 @@ def test_values_only_kernel_runs_through_product_only():
     stiff modes) its single backward-Euler start costs accuracy: measured errors
     5.1e-2, 2.2e-2, 9.3e-3, 3.6e-3, 1.2e-3 for N = 30 .. 480 (successive orders
     1.18 .. 1.53, tending to 2), against 5.4e-4 .. 2.9e-6 for 'exponential'."""
-    kern = SameKernelNoSum(D=1.0, k1=8.0, a1=12.0, k2=1.5, a2=2.0)
+    kern = SameKernelNoSum(D=1.0, k1=8.0, a1=12.0, k2=0.5, a2=2.0)
     grid = memdiff.Grid(40)
     c0 = _band(grid)
-    ref = semi_discrete(c0, 40, 1.0, 0.3, memory_mode_factor(1.0, [-8.0, -1.5], [12.0, 2.0]))
+    ref = semi_discrete(c0, 40, 1.0, 0.3, memory_mode_factor(1.0, [-8.0, -0.5], [12.0, 2.0]))
     steps = np.array([30, 60, 120, 240])
     sols = [memdiff.solve(kern, grid, c0, t_final=0.3, dt=0.3 / N, save_at=[0.3]) for N in steps]
     assert {s.scheme for s in sols} == {"product"}
