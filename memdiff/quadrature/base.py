@@ -30,26 +30,17 @@ __all__ = ["ConvolutionRule", "ExponentialPlan", "DirectPlan", "exponential_phi"
 
 @dataclass(frozen=True)
 class ExponentialPlan:
-    r"""An exact exponential-sum history for steps of size ``dt``.
-
-    :math:`q^n = -[D_\text{loc} g^n + \sum_i w_i H_i^n]`,
-    :math:`H_i^n = e^{-a_i\Delta t}H_i^{n-1} + \varphi_{1,i} g^{n-1} + \varphi_{0,i} g^n`
-    (g piecewise linear in time, integrated exactly). The solver combines it with
-    an L-stable second-order time integrator (BDF2 in the flux), so
-    :math:`Q^n \approx \tfrac23\Delta t\,q^n` plus a lag term in the cells.
+    r"""An exact exponential-sum history: :math:`q = -[D_\text{loc} g + \sum_i w_i H_i]`,
+    :math:`H_i' = g - a_i H_i`, with g piecewise linear in time and integrated exactly
+    against each exponential, for any step size (:func:`exponential_phi` gives the weights;
+    the compiled loop recomputes them whenever the step changes). The solver combines it
+    with an L-stable second-order time integrator (variable-step BDF2 in the flux).
     """
 
     dt: float
     local: float
     weights: np.ndarray
     rates: np.ndarray
-    decay: np.ndarray
-    phi0: np.ndarray
-    phi1: np.ndarray
-
-    def implicit_weight(self, w_flux: float) -> float:
-        """W_0 for a time integrator that weights :math:`q^n` by ``w_flux``."""
-        return w_flux * (self.local + float(self.weights @ self.phi0))
 
     @property
     def n_modes(self) -> int:

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..kernels import MemoryKernel
-from .base import ConvolutionRule, ExponentialPlan, exponential_phi
+from .base import ConvolutionRule, ExponentialPlan
 
 __all__ = ["Exponential"]
 
@@ -33,13 +31,4 @@ class Exponential(ConvolutionRule):
     @classmethod
     def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int) -> ExponentialPlan:
         es = kernel.exponential_sum()
-        phi0, phi1 = exponential_phi(es.rates, dt)
-        return ExponentialPlan(
-            dt=dt,
-            local=float(kernel.local_diffusivity),
-            weights=es.weights.copy(),
-            rates=es.rates.copy(),
-            decay=np.exp(-es.rates * dt),
-            phi0=phi0,
-            phi1=phi1,
-        )
+        return ExponentialPlan(dt=dt, local=float(kernel.local_diffusivity), weights=es.weights.copy(), rates=es.rates.copy())
