@@ -9,6 +9,7 @@ from ._stepping import NonFiniteStateError
 from ._version import __version__
 from .exact import mittag_leffler
 from .grid import Grid
+from .io import load
 from .params import TumblerParameters
 from .solution import Solution, TwoSpeciesSolution
 from .solver import solve
@@ -26,6 +27,7 @@ __all__ = [
     "analysis",
     "exact",
     "kernels",
+    "load",
     "mittag_leffler",
     "quadrature",
     "solve",

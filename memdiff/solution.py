@@ -93,6 +93,18 @@ class Solution:
         interpolation between the two neighbouring saved states."""
         return _interpolate(self.t, self.c, t)
 
+    def to_xarray(self):
+        """An ``xarray.Dataset`` with dims (t, z), units and provenance (see :mod:`memdiff.io`)."""
+        from .io import to_xarray
+
+        return to_xarray(self)
+
+    def save(self, path):
+        """Write NetCDF atomically (see :mod:`memdiff.io`); :func:`memdiff.load` reads it back."""
+        from .io import save
+
+        return save(self, path)
+
 
 @dataclass(frozen=True)
 class TwoSpeciesSolution:
