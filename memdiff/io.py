@@ -39,9 +39,11 @@ def _xarray():
 
 def to_xarray(sol: Solution):
     """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
+    from .kernels import name_of
+
     xr = _xarray()
     kernel = sol.kernel
-    name = type(kernel).name or type(kernel).__name__
+    name = name_of(kernel)
     tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
     ds = xr.Dataset(
         data_vars={

@@ -7,7 +7,7 @@ from importlib.metadata import entry_points
 
 from .base import MemoryKernel
 
-__all__ = ["register", "get", "available", "ENTRY_POINT_GROUP"]
+__all__ = ["register", "get", "available", "name_of", "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "memdiff.kernels"
 _REGISTRY: dict[str, type[MemoryKernel]] = {}
@@ -65,3 +65,15 @@ def get(name: str, **params) -> MemoryKernel:
         return cls(**params)
     except TypeError as exc:
         raise TypeError(f"kernel {name!r}: {exc}") from None
+
+
+def name_of(kernel: MemoryKernel) -> str:
+    """The registry name of ``kernel``'s class (what :func:`get` needs to re-create it)."""
+    _load_entry_points()
+    cls = type(kernel)
+    if cls.name and _REGISTRY.get(cls.name) is cls:
+        return cls.name
+    for key, value in _REGISTRY.items():
+        if value is cls:
+            return key
+    raise ValueError(f"kernel {kernel!r} is not registered: register its class to save or reload it")
