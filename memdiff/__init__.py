@@ -5,6 +5,7 @@ axial diffusion of grains in a rotating drum, after Christov & Stone.
 """
 
 from . import analysis, exact, kernels, quadrature
+from ._checkpoint import resume
 from ._stepping import NonFiniteStateError
 from ._version import __version__
 from .exact import mittag_leffler
@@ -30,6 +31,7 @@ __all__ = [
     "load",
     "mittag_leffler",
     "quadrature",
+    "resume",
     "solve",
     "solve_two_species",
 ]

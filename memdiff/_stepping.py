@@ -111,28 +111,35 @@ def source_integrals(source: Callable, grid: Grid, t: np.ndarray, n0: int, n1: i
 
 
 def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Grid,
-        t: np.ndarray, saves: np.ndarray, *, with_source=False, progress=False):
+        t: np.ndarray, saves: np.ndarray, *, with_source=False, progress=False,
+        n_start: int = 0, snapshots: list | None = None, on_chunk=None, chunk_every: int | None = None):
     """Drive ``advance(n0, n1) -> status`` through all steps.
 
-    Chunks end at save points and progress ticks and, when a source is evaluated
-    per chunk, hold at most ~4M source values. Returns ``(snapshots, wall_time)``
-    with one copy of ``state()`` per saved step.
+    Chunks end at save points, progress ticks, multiples of ``chunk_every`` and, when
+    a source is evaluated per chunk, hold at most ~4M source values; chunking never
+    changes the result. ``n_start`` and ``snapshots`` continue a run (resume);
+    ``on_chunk(n, snapshots, wall)`` is called after every chunk (checkpoints).
+    Returns ``(snapshots, wall_time)`` with one copy of ``state()`` per saved step.
     """
     n_steps = t.size - 1
     bar = _progress_bar(progress, n_steps)
-    tick = max(1, n_steps // 200) if bar is not None else n_steps
+    if bar is not None:
+        bar.update(n_start)
+    tick = max(1, n_steps // 200) if (bar is not None or on_chunk is not None) else n_steps
     max_chunk = max(1, _SOURCE_BUFFER // (3 * grid.n_cells)) if with_source else n_steps
-    snapshots = []
-    save_iter = iter(saves.tolist())
+    snapshots = [] if snapshots is None else snapshots
+    save_iter = iter([s for s in saves.tolist() if s > n_start or (s == 0 and n_start == 0)])
     next_save = next(save_iter, None)
-    n = 0
+    n = n_start
     start = time.perf_counter()
     try:
-        if next_save == 0:
+        if next_save == 0 and n_start == 0:
             snapshots.append(state())
             next_save = next(save_iter, None)
         while n < n_steps:
             stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
+            if chunk_every:
+                stop = min(stop, (n // chunk_every + 1) * chunk_every)
             status = advance(n, stop)
             if status != OK:
                 raise NonFiniteStateError(int(status), float(t[min(int(status), n_steps)]))
@@ -142,6 +149,8 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
             if n == next_save:
                 snapshots.append(state())
                 next_save = next(save_iter, None)
+            if on_chunk is not None:
+                on_chunk(n, snapshots, time.perf_counter() - start)
     finally:
         if bar is not None:
             bar.close()

@@ -26,9 +26,11 @@ The history starts empty: no flux memory before t = 0, so :math:`q(0) = -D_\text
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from . import _stepping, _validate, quadrature
+from . import _checkpoint, _stepping, _validate, quadrature
 from .grid import Grid
 from .quadrature import DirectPlan, ExponentialPlan, SOEPlan, exponential_phi
 from .solution import Solution
@@ -38,7 +40,7 @@ __all__ = ["solve"]
 
 
 def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=None, save_at=None,
-          progress=False, source=None, tol=None) -> Solution:
+          progress=False, source=None, tol=None, checkpoint=None, checkpoint_every=None) -> Solution:
     r"""Solve the memory-flux diffusion equation with no-flux walls.
 
     Parameters
@@ -69,6 +71,12 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     tol : float, optional
         Relative tolerance of the sum-of-exponentials history (scheme ``"soe"`` only),
         in (0, 1); default 1e-10.
+    checkpoint : path, optional
+        Write the full solver state (fields, history, saved snapshots) to this file,
+        atomically, every ``checkpoint_every``; :func:`memdiff.resume` continues from it
+        and gives the same result bit for bit.
+    checkpoint_every : int or float
+        An int counts steps, a float seconds of wall time (default: 60.0 seconds).
 
     Returns
     -------
@@ -83,15 +91,24 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     """
     if not isinstance(grid, Grid):
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
-    rule = quadrature.select(kernel, scheme)
     tg = _time_grid(t_final, dt, time_grid)
+    if source is not None and not callable(source):
+        raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
+    if checkpoint is not None and source is not None:
+        raise ValueError("checkpoint: a run with a source cannot be checkpointed (a callable cannot be saved)")
+    saves = _stepping.save_steps(save_at, tg.t)
+    c = _stepping.initial_field("c0", c0, grid)
+    run = _prepare(kernel, grid, c, tg, scheme, tol, source)
+    ckpt = None if checkpoint is None else _checkpoint.Writer(checkpoint, checkpoint_every, run, saves)
+    return _execute(run, saves, [], 0, 0.0, progress, ckpt)
+
+
+def _prepare(kernel, grid, c, tg, scheme, tol, source):
+    """Choose the rule, build the plan and the stepper: ``(kernel, grid, tg, rule, tol, advance, state, source)``."""
+    rule = quadrature.select(kernel, scheme)
     if not tg.is_uniform and rule.name in ("gl", "product"):
         raise ValueError(f"time_grid: scheme {rule.name!r} supports uniform time grids only; "
                          "use 'l1' or 'soe' (power law) or 'exponential' on a graded grid")
-    saves = _stepping.save_steps(save_at, tg.t)
-    c = _stepping.initial_field("c0", c0, grid)
-    if source is not None and not callable(source):
-        raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
     if tol is not None:
         if rule is not quadrature.SumOfExponentialsL1:
             raise ValueError(f"tol applies to scheme 'soe' only, not to {rule.name!r}")
@@ -101,32 +118,50 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     t = tg.t.copy()  # writable: numba types read-only arrays differently (one signature per loop)
     if rule is quadrature.SumOfExponentialsL1:
         plan = rule.plan(kernel, float(tau.min()), tg.n_steps, tol=tol, t_final=tg.t_final)
-        advance = _soe_stepper(plan, grid, c, t, source)
+        advance, state = _soe_stepper(plan, grid, c, t, source)
     elif rule is quadrature.L1 and not tg.is_uniform:
         rl = kernel.riemann_liouville
-        advance = _l1_graded_stepper(rl.alpha, rl.D_alpha, grid, c, t, source)
+        advance, state = _l1_graded_stepper(rl.alpha, rl.D_alpha, grid, c, t, source)
     else:
         plan = rule.plan(kernel, float(tau[0]), tg.n_steps)
         if isinstance(plan, ExponentialPlan):
-            advance = _exponential_stepper(plan, grid, c, t, source, what)
+            advance, state = _exponential_stepper(plan, grid, c, t, source, what)
         elif isinstance(plan, DirectPlan):
-            advance = _direct_stepper(plan, grid, c, tg.n_steps, source, what)
+            advance, state = _direct_stepper(plan, grid, c, tg.n_steps, source, what)
         else:
             raise TypeError(f"unknown plan type {type(plan).__name__}")
+    return _Run(kernel, grid, tg, rule, tol, advance, state, source)
+
+
+class _Run(NamedTuple):
+    kernel: object
+    grid: Grid
+    tg: TimeGrid
+    rule: type
+    tol: float | None
+    advance: object
+    state: dict
+    source: object
+
+
+def _execute(run: _Run, saves, snapshots, n_start, wall_before, progress, ckpt) -> Solution:
+    c = run.state["c"]
     snaps, wall = _stepping.run(
-        advance, c.copy, grid, tg.t, saves, with_source=source is not None, progress=progress
+        run.advance, c.copy, run.grid, run.tg.t, saves, with_source=run.source is not None, progress=progress,
+        n_start=n_start, snapshots=snapshots, on_chunk=None if ckpt is None else ckpt.maybe_write,
+        chunk_every=None if ckpt is None else ckpt.every_steps,
     )
     return Solution(
-        t=tg.t[saves],
-        z=grid.z.copy(),
+        t=run.tg.t[saves],
+        z=run.grid.z.copy(),
         c=np.array(snaps),
-        kernel=kernel,
-        scheme=rule.name,
-        dt=float(tau.max()),
-        n_steps=tg.n_steps,
-        wall_time=wall,
-        grid=grid,
-        time_grid=tg,
+        kernel=run.kernel,
+        scheme=run.rule.name,
+        dt=float(run.tg.steps.max()),
+        n_steps=run.tg.n_steps,
+        wall_time=wall_before + wall,
+        grid=run.grid,
+        time_grid=run.tg,
     )
 
 
@@ -167,7 +202,7 @@ def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source
         src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
         return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, t, plan.alpha, plan.D_alpha, weights, rates, src)
 
-    return advance
+    return advance, {"c": c, "g_prev": g_prev, "U": U}
 
 
 def _l1_graded_stepper(alpha: float, D_alpha: float, grid: Grid, c: np.ndarray, t: np.ndarray, source):
@@ -181,7 +216,7 @@ def _l1_graded_stepper(alpha: float, D_alpha: float, grid: Grid, c: np.ndarray, 
         src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
         return loops.run_l1_graded(c, g_prev, Fh, n0, n1, grid.dz, t, alpha, D_alpha, src)
 
-    return advance
+    return advance, {"c": c, "g_prev": g_prev, "Fh": Fh}
 
 
 def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, source, what: str):
@@ -216,8 +251,9 @@ def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, s
 
         return run
 
+    state = {"c": c, "G": G, "delta": delta}
     if plan.start is None:
-        return stepper(plan, integrals)
+        return stepper(plan, integrals), state
     main, first = stepper(plan, values(2.0 * dt / 3.0)), stepper(plan.start, values(dt))
 
     def advance(n0, n1):
@@ -228,7 +264,7 @@ def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, s
             n0 = 1
         return main(n0, n1) if n1 > n0 else _stepping.OK
 
-    return advance
+    return advance, state
 
 
 def _exponential_stepper(plan: ExponentialPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source, what: str):
@@ -265,4 +301,4 @@ def _exponential_stepper(plan: ExponentialPlan, grid: Grid, c: np.ndarray, t: np
         src = empty if source is None else _stepping.source_values(source, grid, t[n0 + 1:n1 + 1])
         return loops.run_exponential(c, g_prev, H, delta, n0, n1, dz, t, 1, *args, src)
 
-    return advance
+    return advance, {"c": c, "g_prev": g_prev, "H": H, "delta": delta}

@@ -1,0 +1,141 @@
+"""Checkpoint and resume: the full solver state in one file, written atomically.
+
+A checkpoint holds the fields and the whole history (exponential modes, SOE modes or
+the direct history of gradients/fluxes), the snapshots saved so far, the step reached,
+and what is needed to rebuild the run (kernel from the registry, grid, step times,
+scheme, tolerance). :func:`resume` continues it; the loops are deterministic and
+chunking never changes their arithmetic, so the result equals an uninterrupted run's
+bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from . import _validate
+
+FORMAT = "memdiff-checkpoint-1"
+DEFAULT_SECONDS = 60.0
+
+
+class Writer:
+    """Writes ``run``'s state to ``path`` every ``every`` steps (int) or seconds (float)."""
+
+    def __init__(self, path, every, run, saves):
+        from .kernels import name_of
+
+        self.path = Path(path)
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        if not folder.is_dir():
+            raise ValueError(f"checkpoint: the folder {str(folder)!r} does not exist")
+        if every is None:
+            every = DEFAULT_SECONDS
+        if isinstance(every, bool) or not isinstance(every, (int, float, np.integer, np.floating)):
+            raise TypeError(f"checkpoint_every must be an int (steps) or a float (seconds), got {every!r}")
+        if isinstance(every, (int, np.integer)):
+            self.every_steps, self.every_seconds = _validate.positive_int("checkpoint_every", every), None
+        else:
+            self.every_steps, self.every_seconds = None, _validate.positive("checkpoint_every", every)
+        self.run, self.saves = run, saves
+        self.config = {
+            "format": FORMAT,
+            "kernel": name_of(run.kernel),
+            "kernel_params": {k: float(v) for k, v in run.kernel.params.items()},
+            "scheme": run.rule.name,
+            "tol": run.tol,
+            "n_cells": run.grid.n_cells,
+            "L": run.grid.L,
+            "grading": run.tg.grading,
+            "every_steps": self.every_steps,
+            "every_seconds": self.every_seconds,
+        }
+        self._last = time.perf_counter()
+        self.n_written = 0
+
+    def maybe_write(self, n, snapshots, wall):
+        due = (self.every_steps is not None and n % self.every_steps == 0) or (
+            self.every_seconds is not None and time.perf_counter() - self._last >= self.every_seconds
+        )
+        if due and n < self.run.tg.n_steps:
+            self.write(n, snapshots, wall)
+
+    def write(self, n, snapshots, wall):
+        arrays = {f"state_{k}": v for k, v in self.run.state.items()}
+        n_cells = self.run.grid.n_cells
+        arrays.update(
+            snapshots=np.array(snapshots) if snapshots else np.zeros((0, n_cells)),
+            t=self.run.tg.t,
+            saves=np.asarray(self.saves),
+            n=np.array(n),
+            wall=np.array(wall),
+            config=np.array(json.dumps(self.config)),
+        )
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        self._last = time.perf_counter()
+        self.n_written += 1
+
+
+def read(path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"checkpoint: no file at {str(path)!r}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            out = {k: data[k] for k in data.files}
+        config = json.loads(str(out.pop("config")))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{str(path)!r} is not a readable memdiff checkpoint ({type(exc).__name__}: {exc})") from None
+    if config.get("format") != FORMAT:
+        raise ValueError(f"{str(path)!r} is not a memdiff checkpoint")
+    out["config"] = config
+    return out
+
+
+def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False):
+    """Continue the run saved in the checkpoint ``path``; returns its :class:`~memdiff.Solution`.
+
+    By default the resumed run goes on writing checkpoints to the same file at the same
+    interval; ``checkpoint`` and ``checkpoint_every`` override that.
+    """
+    from . import kernels
+    from .grid import Grid
+    from .solver import _execute, _prepare
+    from .timegrid import TimeGrid
+
+    data = read(path)
+    cfg = data["config"]
+    kernel = kernels.get(cfg["kernel"], **cfg["kernel_params"])
+    grid = Grid(int(cfg["n_cells"]), L=float(cfg["L"]))
+    tg = TimeGrid(data["t"], grading=float(cfg["grading"]))
+    c = np.array(data["state_c"])
+    run = _prepare(kernel, grid, c, tg, cfg["scheme"], cfg["tol"], None)
+    for name, arr in run.state.items():
+        saved = data.get(f"state_{name}")
+        if saved is None or saved.shape != arr.shape:
+            raise ValueError(f"{str(path)!r}: the saved state {name!r} does not fit the rebuilt run")
+        np.copyto(arr, saved)
+    saves = np.asarray(data["saves"], dtype=np.int64)
+    every = checkpoint_every
+    if every is None:
+        every = cfg["every_steps"] if cfg["every_steps"] is not None else cfg["every_seconds"]
+    writer = Writer(path if checkpoint is None else checkpoint, every, run, saves)
+    snapshots = [row.copy() for row in data["snapshots"]]
+    return _execute(run, saves, snapshots, int(data["n"]), float(data["wall"]), progress, writer)
