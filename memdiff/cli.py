@@ -92,6 +92,17 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     import numpy as np
 
     from . import kernels
+    from ._checkpoint import resume
+
+    progress = sys.stdout.isatty() if args.progress is None else args.progress
+    if args.resume is not None:
+        sol = resume(args.resume, progress=progress)
+        path = sol.save(args.out)
+        print(f"{path}: resumed from {args.resume}; {sol.c.shape[0]} saved times, {sol.n_steps} steps, scheme {sol.scheme}")
+        return 0
+    missing = [f"--{n.replace('_', '-')}" for n in ("kernel", "t_final", "n_cells") if getattr(args, n) is None]
+    if missing or (args.dt is None and args.n_steps is None):
+        raise ValueError(f"solve needs {', '.join(missing + ([] if args.dt or args.n_steps else ['--dt or --n-steps']))} (or --resume)")
     from .grid import Grid
     from .solver import solve
     from .timegrid import TimeGrid
@@ -111,9 +122,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if args.grading != 1.0:
             raise ValueError("--grading needs --n-steps (a graded grid is defined by its number of steps)")
         kw = dict(t_final=args.t_final, dt=args.dt)
-    progress = sys.stdout.isatty() if args.progress is None else args.progress
     save_at = None if args.n_saves is None else np.linspace(0.0, args.t_final, args.n_saves)
-    sol = solve(kernel, grid, c0, scheme=args.scheme, save_at=save_at, progress=progress, tol=args.tol, **kw)
+    every = None if args.checkpoint_every is None else (int(args.checkpoint_every) if args.checkpoint_every.isdigit() else float(args.checkpoint_every))
+    sol = solve(kernel, grid, c0, scheme=args.scheme, save_at=save_at, progress=progress, tol=args.tol,
+                checkpoint=args.checkpoint, checkpoint_every=every, **kw)
     path = sol.save(args.out)
     print(f"{path}: {sol.c.shape[0]} saved times, {sol.n_steps} steps, scheme {sol.scheme}, {sol.wall_time:.2f} s")
     return 0
@@ -194,14 +206,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("solve", help="solve the memory-flux equation and write a NetCDF file",
                        description="Solve with any registered kernel; the result is a self-describing NetCDF file.")
-    s.add_argument("--kernel", required=True, help="registry name (see 'memdiff kernels')")
+    s.add_argument("--kernel", help="registry name (see 'memdiff kernels')")
     s.add_argument("--param", type=_param, action="append", metavar="NAME=VALUE", help="kernel parameter, repeatable")
-    s.add_argument("--t-final", type=float, required=True)
-    steps = s.add_mutually_exclusive_group(required=True)
+    s.add_argument("--t-final", type=float)
+    steps = s.add_mutually_exclusive_group()
     steps.add_argument("--dt", type=float)
     steps.add_argument("--n-steps", type=int)
     s.add_argument("--grading", type=float, default=1.0, help="t_j = T (j/N)^r with --n-steps (default 1: uniform)")
-    s.add_argument("--n-cells", type=int, required=True)
+    s.add_argument("--n-cells", type=int)
     s.add_argument("--L", type=float, default=1.0, help="half-length (default 1)")
     s.add_argument("--ic", choices=("pulse", "gaussian"), default="pulse", help="unit-area band or Gaussian")
     s.add_argument("--ell", type=float, default=0.2, help="band half-width (Gaussian width) as a fraction of L")
@@ -209,6 +221,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tol", type=float, default=None, help="SOE tolerance (scheme soe)")
     s.add_argument("--n-saves", type=int, default=None, help="evenly spaced saved times (default: up to 1001)")
     s.add_argument("--out", type=Path, required=True)
+    s.add_argument("--checkpoint", type=Path, help="write the solver state here (atomically) while running")
+    s.add_argument("--checkpoint-every", help="an integer counts steps, a decimal seconds (default 60.0)")
+    s.add_argument("--resume", type=Path, metavar="CHECKPOINT", help="continue the run saved in CHECKPOINT")
     s.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on when stdout is a terminal)")
     s.set_defaults(func=_cmd_solve)

@@ -119,3 +119,16 @@ def test_bad_arguments_one_line_exit_2(args, tmp_path):
     r = subprocess.run([sys.executable, "-m", "memdiff", *args], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2, (r.stdout, r.stderr)
     assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+def test_cli_checkpoint_and_resume(tmp_path):
+    ck, full, again = tmp_path / "c.ckpt", tmp_path / "full.nc", tmp_path / "again.nc"
+    r = run("solve", "--kernel", "jeffreys", "--param", "D=1", "--param", "k=50", "--param", "beta=0.2", "--t-final", "0.5",
+            "--dt", "0.001", "--n-cells", "30", "--n-saves", "6", "--checkpoint", str(ck), "--checkpoint-every", "120", "--out", str(full))
+    assert r.returncode == 0, r.stderr
+    r = run("solve", "--resume", str(ck), "--out", str(again))
+    assert r.returncode == 0, r.stderr
+    import numpy as np
+
+    a, b = memdiff.load(full), memdiff.load(again)
+    assert np.array_equal(a.c, b.c) and np.array_equal(a.t, b.t)
