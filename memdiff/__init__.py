@@ -14,12 +14,14 @@ from .io import load
 from .params import TumblerParameters
 from .solution import Solution, TwoSpeciesSolution
 from .solver import solve
+from .sweep import SolveSpec, sweep
 from .timegrid import TimeGrid
 from .two_species import solve_two_species
 
 __all__ = [
     "Grid",
     "NonFiniteStateError",
+    "SolveSpec",
     "Solution",
     "TimeGrid",
     "TumblerParameters",
@@ -34,4 +36,5 @@ __all__ = [
     "resume",
     "solve",
     "solve_two_species",
+    "sweep",
 ]

@@ -71,6 +71,8 @@ def to_xarray(sol: Solution):
             "grading": float(tg.grading),
         },
     )
+    if sol.tol is not None:
+        ds.attrs["tol"] = float(sol.tol)
     return ds
 
 
@@ -125,4 +127,5 @@ def load(path) -> Solution:
         wall_time=float(attrs["wall_time"]),
         grid=grid,
         time_grid=TimeGrid(arrays["step_times"], grading=float(attrs["grading"])),
+        tol=float(attrs["tol"]) if "tol" in attrs else None,
     )

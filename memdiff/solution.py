@@ -59,6 +59,8 @@ class Solution:
     grid : Grid
     time_grid : TimeGrid
         All step times.
+    tol : float or None
+        The sum-of-exponentials tolerance (scheme ``"soe"``), else None.
     """
 
     t: np.ndarray
@@ -71,6 +73,7 @@ class Solution:
     wall_time: float
     grid: Grid = field(repr=False)
     time_grid: TimeGrid | None = field(default=None, repr=False)
+    tol: float | None = None
 
     def mass(self) -> np.ndarray:
         r""":math:`\sum_i c_i\,\Delta z` at each saved time, shape (n_t,)."""

@@ -162,6 +162,7 @@ def _execute(run: _Run, saves, snapshots, n_start, wall_before, progress, ckpt) 
         wall_time=wall_before + wall,
         grid=run.grid,
         time_grid=run.tg,
+        tol=(run.tol if run.tol is not None else run.rule.default_tol) if run.rule is quadrature.SumOfExponentialsL1 else None,
     )
 
 

@@ -1,4 +1,5 @@
-"""The Python examples in README.md and docs/ run as written."""
+"""The Python examples in README.md and docs/ run as written (```python blocks; ```py blocks
+are illustrative, e.g. they need a Dask cluster)."""
 
 from __future__ import annotations
 
@@ -13,5 +14,6 @@ BLOCKS = [(p, i, code) for p in DOCS for i, code in enumerate(re.findall(r"```py
 
 
 @pytest.mark.parametrize("path,index,code", BLOCKS, ids=[f"{p.name}-{i}" for p, i, _ in BLOCKS])
-def test_example_runs(path, index, code):
+def test_example_runs(path, index, code, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # examples may write files
     exec(compile(code, f"{path.name}[{index}]", "exec"), {})

@@ -40,7 +40,8 @@ def test_round_trip_is_bit_identical(kern, scheme, tg, tmp_path):
         assert np.array_equal(getattr(back, name), getattr(sol, name))
     assert np.array_equal(back.time_grid.t, sol.time_grid.t)
     assert back.kernel == sol.kernel and type(back.kernel) is type(sol.kernel)
-    assert (back.scheme, back.dt, back.n_steps, back.wall_time) == (sol.scheme, sol.dt, sol.n_steps, sol.wall_time)
+    assert (back.scheme, back.dt, back.n_steps, back.wall_time, back.tol) == (sol.scheme, sol.dt, sol.n_steps, sol.wall_time, sol.tol)
+    assert (sol.tol is not None) == (scheme == "soe")
     assert back.grid == sol.grid
     np.testing.assert_array_equal(back.msd(), sol.msd())
 

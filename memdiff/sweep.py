@@ -1,0 +1,161 @@
+"""Parameter sweeps: one solve (or any function of a parameter dict) per point of a grid,
+collected into an ``xarray.Dataset`` with one dimension per swept parameter.
+
+Points run on any ``concurrent.futures.Executor``; a ``dask.distributed.Client`` works
+as it is (its ``submit`` returns futures with ``result()``), so the same call scales from
+the serial default to a process pool to a Dask cluster. A failing point is recorded
+(``failed`` variable, ``failures`` attribute with its parameters and error) and filled
+with NaN; the others are kept.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _validate
+
+__all__ = ["SolveSpec", "sweep"]
+
+
+@dataclass(frozen=True)
+class SolveSpec:
+    """What to solve at each point, and what to keep.
+
+    Swept names that are kernel parameters override ``params``; ``alpha``-like names go
+    to the kernel, ``n_cells``, ``t_final`` etc. are fixed here. ``outputs`` is any of
+    ``"msd"`` (dims ``t``), ``"exponent"`` (a power-law fit of the MSD over ``fit``),
+    ``"c"`` (dims ``t``, ``z``).
+    """
+
+    kernel: str
+    params: Mapping[str, float] = field(default_factory=dict)
+    n_cells: int = 200
+    L: float = 1.0
+    t_final: float = 1.0
+    n_steps: int = 1000
+    grading: float = 1.0
+    scheme: str | None = None
+    tol: float | None = None
+    ell: float = 0.2
+    save_at: tuple = tuple(np.linspace(0.0, 1.0, 21))
+    outputs: tuple = ("msd", "exponent")
+    fit: tuple = (0.05, 1.0)
+
+    def __call__(self, **swept):
+        from . import analysis, kernels
+        from .grid import Grid
+        from .solver import solve
+        from .timegrid import TimeGrid
+
+        kern = kernels.get(self.kernel, **{**dict(self.params), **swept})
+        grid = Grid(self.n_cells, L=self.L)
+        half = self.ell * grid.L
+        c0 = np.where(np.abs(grid.z) < half, 1.0 / (2.0 * half), 0.0)
+        sol = solve(kern, grid, c0, time_grid=TimeGrid.graded(self.t_final, self.n_steps, self.grading),
+                    scheme=self.scheme, tol=self.tol, save_at=np.asarray(self.save_at) * self.t_final)
+        out = {}
+        if "msd" in self.outputs:
+            out["msd"] = (("t",), sol.msd(), {"t": sol.t})
+        if "c" in self.outputs:
+            out["c"] = (("t", "z"), sol.c, {"t": sol.t, "z": sol.z})
+        if "exponent" in self.outputs:
+            out["exponent"] = ((), analysis.fit_power_law(sol.t, sol.msd(), t_min=self.fit[0], t_max=self.fit[1]).exponent, {})
+        return out
+
+
+def _evaluate(fn, point):
+    """Run one point; results come back as ``{name: (dims, array, coords)}``."""
+    raw = fn(**point)
+    out = {}
+    for name, value in raw.items():
+        if isinstance(value, tuple) and len(value) == 3:
+            dims, arr, coords = value
+        else:
+            arr = np.asarray(value, dtype=float)
+            dims, coords = tuple(f"{name}_dim{i}" for i in range(arr.ndim)), {}
+        out[name] = (tuple(dims), np.asarray(arr, dtype=float), {k: np.asarray(v) for k, v in coords.items()})
+    return out
+
+
+def sweep(spec: Callable, grid: Mapping, *, executor=None, progress: bool = False):
+    """Evaluate ``spec(**point)`` at every point of the Cartesian product of ``grid``.
+
+    Parameters
+    ----------
+    spec : SolveSpec or callable
+        A :class:`SolveSpec`, or any function of the swept parameters returning a dict
+        of scalars / arrays (or ``(dims, array, coords)`` triples). For process pools and
+        Dask it must be picklable.
+    grid : mapping
+        Parameter name -> 1-D sequence of values.
+    executor : concurrent.futures.Executor or dask.distributed.Client, optional
+        Default: serial, in this process.
+    progress : bool
+        A tqdm bar over the points.
+
+    Returns
+    -------
+    xarray.Dataset
+        One dimension per swept parameter (in ``grid`` order) plus the outputs' own
+        dimensions; ``failed`` marks failed points and ``attrs["failures"]`` lists them.
+    """
+    from .io import _xarray
+
+    xr = _xarray()
+    if not callable(spec):
+        raise TypeError(f"spec must be a SolveSpec or a callable, got {spec!r}")
+    if not isinstance(grid, Mapping) or not grid:
+        raise ValueError(f"grid must be a non-empty mapping of parameter name -> values, got {grid!r}")
+    names = list(grid)
+    values = {n: _validate.real_array(f"grid[{n!r}]", grid[n], ndim=(1,)) for n in names}
+    points = [dict(zip(names, map(float, combo))) for combo in itertools.product(*(values[n] for n in names))]
+    if executor is None:
+        results = []
+        for p in _bar(points, progress):
+            try:
+                results.append(("ok", _evaluate(spec, p)))
+            except Exception as exc:  # a failing point must not lose the others
+                results.append(("error", f"{type(exc).__name__}: {exc}"))
+    else:
+        futures = [executor.submit(_evaluate, spec, p) for p in points]
+        results = []
+        for f in _bar(futures, progress):
+            try:
+                results.append(("ok", f.result()))
+            except Exception as exc:
+                results.append(("error", f"{type(exc).__name__}: {exc}"))
+    template = next((r for kind, r in results if kind == "ok"), None)
+    if template is None:
+        raise RuntimeError(f"every point of the sweep failed; first error: {results[0][1]}")
+    shape = tuple(values[n].size for n in names)
+    data, coords = {}, {n: values[n] for n in names}
+    for var, (dims, arr, vcoords) in template.items():
+        data[var] = (tuple(names) + dims, np.full(shape + arr.shape, np.nan))
+        coords.update({k: (k, v) for k, v in vcoords.items()})
+    failed = np.zeros(shape, dtype=bool)
+    failures = []
+    for idx, (point, (kind, res)) in zip(np.ndindex(shape), zip(points, results)):
+        if kind == "error":
+            failed[idx] = True
+            failures.append({"params": point, "error": res})
+            continue
+        for var, (_, arr, _) in res.items():
+            data[var][1][idx] = arr
+    ds = xr.Dataset({k: v for k, v in data.items()}, coords=coords)
+    ds["failed"] = (tuple(names), failed)
+    ds.attrs["failures"] = json.dumps(failures)
+    ds.attrs["n_points"] = len(points)
+    return ds
+
+
+def _bar(items, progress):
+    if not progress:
+        return items
+    from tqdm.auto import tqdm
+
+    return tqdm(items, unit="point", desc="sweep")

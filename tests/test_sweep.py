@@ -1,0 +1,65 @@
+"""Parameter sweeps: serial, thread pool and a real dask.distributed LocalCluster agree exactly."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+xr = pytest.importorskip("xarray")
+
+import memdiff  # noqa: E402
+
+SPEC = memdiff.SolveSpec(kernel="jeffreys", params=dict(D=1.0), n_cells=40, t_final=0.5, n_steps=200)
+GRID = {"k": [10.0, 50.0], "beta": [0.1, -1.0, 0.3]}  # beta = -1 is invalid: that point must fail alone
+
+
+def _check(ds):
+    assert ds["msd"].dims == ("k", "beta", "t") and ds["exponent"].dims == ("k", "beta")
+    failed = ds["failed"].values
+    assert failed.sum() == 2 and failed[:, 1].all()
+    failures = json.loads(ds.attrs["failures"])
+    assert {f["params"]["beta"] for f in failures} == {-1.0}
+    assert all("beta must be a finite number > 0" in f["error"] for f in failures)
+    assert np.isnan(ds["exponent"].values[:, 1]).all() and np.isfinite(ds["exponent"].values[:, [0, 2]]).all()
+
+
+def test_serial_sweep_matches_single_solves():
+    ds = memdiff.sweep(SPEC, GRID)
+    _check(ds)
+    one = SPEC(k=50.0, beta=0.3)
+    np.testing.assert_array_equal(ds["msd"].sel(k=50.0, beta=0.3).values, one["msd"][1])
+    assert ds["exponent"].sel(k=50.0, beta=0.3).item() == one["exponent"][1]
+
+
+def test_thread_pool_equals_serial():
+    serial = memdiff.sweep(SPEC, GRID)
+    with ThreadPoolExecutor(2) as pool:
+        threaded = memdiff.sweep(SPEC, GRID, executor=pool)
+    xr.testing.assert_identical(serial, threaded)
+
+
+def test_dask_local_cluster_equals_serial():
+    distributed = pytest.importorskip("distributed")
+    serial = memdiff.sweep(SPEC, GRID)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            on_client = memdiff.sweep(SPEC, GRID, executor=client)
+            on_executor = memdiff.sweep(SPEC, GRID, executor=client.get_executor())
+    _check(on_client)
+    xr.testing.assert_identical(serial, on_client)
+    xr.testing.assert_identical(serial, on_executor)
+
+
+def test_user_function_and_bad_arguments():
+    ds = memdiff.sweep(lambda a, b: {"sum": a + b, "vec": np.array([a, b])}, {"a": [1.0, 2.0], "b": [10.0]})
+    np.testing.assert_array_equal(ds["sum"].values, [[11.0], [12.0]])
+    assert ds["vec"].dims == ("a", "b", "vec_dim0")
+    with pytest.raises(ValueError, match="^grid must be a non-empty mapping"):
+        memdiff.sweep(SPEC, {})
+    with pytest.raises(TypeError, match="^spec must be a SolveSpec or a callable"):
+        memdiff.sweep(42, {"k": [1.0]})
+    with pytest.raises(RuntimeError, match="every point of the sweep failed"):
+        memdiff.sweep(SPEC, {"beta": [-1.0]})
