@@ -1,3 +1,31 @@
 import os
 
 os.environ.setdefault("MPLBACKEND", "agg")
+
+
+def pytest_configure(config):
+    """Compile (or load) every numba loop once in the controlling process before xdist
+    starts its workers, so that workers load the on-disk cache instead of compiling the
+    same functions at the same time and racing to write it."""
+    if hasattr(config, "workerinput") or os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        return
+    import numpy as np
+
+    import memdiff
+    from memdiff import TimeGrid, kernels
+
+    grid = memdiff.Grid(8)
+    c0 = np.cos(np.pi * grid.z) + 1
+    src = lambda t, z: 0 * t * z
+    for kern, kw in [
+        (kernels.Jeffreys(1.0, 10.0, 0.1), dict(source=src)),
+        (kernels.PowerLaw(1.0, 0.5), dict(scheme="gl")),
+        (kernels.PowerLaw(1.0, 0.5), dict(scheme="l1", source=src)),
+        (kernels.PowerLaw(1.0, 0.5), dict(scheme="soe")),
+        (kernels.Jeffreys(1.0, 10.0, 0.1), dict(scheme="product")),
+    ]:
+        memdiff.solve(kern, grid, c0, t_final=0.01, dt=0.002, **kw)
+    memdiff.solve(kernels.PowerLaw(1.0, 0.5), grid, c0, time_grid=TimeGrid.graded(0.01, 5, 2.0), scheme="l1")
+    memdiff.solve_two_species(grid, c0, c0, D=1.0, k=1.0, beta=1.0, t_final=0.01, dt=0.002)
+    memdiff._numba.reciprocal_series(np.ones(3))
+    memdiff._numba.exponential_phi(0.5)

@@ -47,7 +47,7 @@ def test_kill_and_resume_is_bit_identical(case, tmp_path):
         time.sleep(0.05)
     time.sleep(0.2)
     os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc.communicate()  # reap it and close the pipes
     assert proc.returncode == -signal.SIGKILL
     n_done = int(np.load(ckpt)["n"])
     assert 0 < n_done < n_steps
