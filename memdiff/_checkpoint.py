@@ -98,7 +98,7 @@ def read(path) -> dict:
     if not path.is_file():
         raise ValueError(f"checkpoint: no file at {str(path)!r}")
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as data:
             out = {k: data[k] for k in data.files}
         config = json.loads(str(out.pop("config")))
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
