@@ -29,3 +29,22 @@ def save(fig, out: Path, name: str, fmt: str) -> Path:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def fig2_panels(ylabel: str):
+    """The 2 x 3 layout of Fig. 2 (Da by row, T by column), titled and labelled.
+
+    Returns ``(fig, axes, panels)`` with ``panels`` a list of ``(ax, row, col, Da, T)``.
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, constrained_layout=True)
+    panels = []
+    for row, Da in enumerate(DAS):
+        for col, T in enumerate(TIMES):
+            ax = axes[row, col]
+            ax.set_title(f"({'abcdef'[3 * row + col]}) Da = {Da:g}, T = {T:g}", fontsize=10)
+            if row == 1:
+                ax.set_xlabel("$Z$")
+            if col == 0:
+                ax.set_ylabel(ylabel)
+            panels.append((ax, row, col, Da, T))
+    return fig, axes, panels

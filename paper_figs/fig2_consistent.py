@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 import memdiff
-from _common import BETA, DAS, ELL, TIMES, parse, plt, save
+from _common import BETA, DAS, ELL, TIMES, fig2_panels, parse, save
 from memdiff import exact, kernels
 
 
@@ -33,23 +33,16 @@ def data(quick: bool = False) -> dict:
 
 
 def plot(d: dict):
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, constrained_layout=True)
+    fig, axes, panels = fig2_panels("concentration ($C_d$ scale)")
     every = max(1, d["z_solver"].size // 40)
-    for row, Da in enumerate(DAS):
+    for ax, _, col, Da, _ in panels:
         ts = d["two_species"][Da]
-        for col, T in enumerate(TIMES):
-            ax = axes[row, col]
-            ax.plot(d["Z"], ts.cd[col], "C0-", lw=1.5, label=r"$c_d$ (flowing layer)")
-            ax.plot(d["Z"], BETA * ts.cnd[col], "C1-", lw=1.0, label=r"$\beta\,c_{nd}$ (bed)")
-            ax.plot(d["Z"], BETA / (1 + BETA) * ts.total[col], "C2:", lw=1.3, label=r"$D_F(c_d + c_{nd})$ (all tagged)")
-            ax.plot(d["Z"], d["fickian"][col], "k--", lw=0.9, label="Fickian")
-            ax.plot(d["z_solver"][::every], d["solver"][Da].c[col][::every], "o", ms=3, mfc="none", mec="C3",
-                    label="memory-flux solver, $c_d$")
-            ax.set_title(f"({'abcdef'[3 * row + col]}) Da = {Da:g}, T = {T:g}", fontsize=10)
-            if row == 1:
-                ax.set_xlabel("$Z$")
-            if col == 0:
-                ax.set_ylabel("concentration ($C_d$ scale)")
+        ax.plot(d["Z"], ts.cd[col], "C0-", lw=1.5, label=r"$c_d$ (flowing layer)")
+        ax.plot(d["Z"], BETA * ts.cnd[col], "C1-", lw=1.0, label=r"$\beta\,c_{nd}$ (bed)")
+        ax.plot(d["Z"], BETA / (1 + BETA) * ts.total[col], "C2:", lw=1.3, label=r"$D_F(c_d + c_{nd})$ (all tagged)")
+        ax.plot(d["Z"], d["fickian"][col], "k--", lw=0.9, label="Fickian")
+        ax.plot(d["z_solver"][::every], d["solver"][Da].c[col][::every], "o", ms=3, mfc="none", mec="C3",
+                label="memory-flux solver, $c_d$")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(r"Fig. 2, consistent with Eq. (react_diff): $\beta = 1/9$, $\ell = 1/5$")
     return fig

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from _common import BETA, DAS, ELL, TIMES, parse, plt, save
+from _common import BETA, DAS, ELL, TIMES, fig2_panels, parse, save
 from memdiff import exact
 
 
@@ -26,17 +26,10 @@ def data(quick: bool = False) -> dict:
 
 
 def plot(d: dict):
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, constrained_layout=True)
-    for row, Da in enumerate(DAS):
-        for col, T in enumerate(TIMES):
-            ax = axes[row, col]
-            ax.plot(d["Z"], d["paper"][Da][col], "k-", lw=1.5, label="Eq. (an_t) as printed")
-            ax.plot(d["Z"], d["fickian"][col], "k--", lw=1.0, label=r"Fickian, $D_F=\beta/(1+\beta)$")
-            ax.set_title(f"({'abcdef'[3 * row + col]}) Da = {Da:g}, T = {T:g}", fontsize=10)
-            if row == 1:
-                ax.set_xlabel("$Z$")
-            if col == 0:
-                ax.set_ylabel(r"$C_d$")
+    fig, axes, panels = fig2_panels(r"$C_d$")
+    for ax, _, col, Da, _ in panels:
+        ax.plot(d["Z"], d["paper"][Da][col], "k-", lw=1.5, label="Eq. (an_t) as printed")
+        ax.plot(d["Z"], d["fickian"][col], "k--", lw=1.0, label=r"Fickian, $D_F=\beta/(1+\beta)$")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(r"Fig. 2 as published: $\beta = 1/9$, $\ell = 1/5$, Lanczos $\sigma$-factors")
     return fig
