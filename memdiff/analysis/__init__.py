@@ -1,6 +1,9 @@
-"""Analysis of solutions: moments, MSD, local exponents, power-law fits, closed forms."""
+"""Analysis of solutions and particle samples: moments, MSD, non-Gaussian parameter,
+local exponents, power-law fits, closed forms."""
 
-from .moments import Moments, moments, msd
+from .displacements import DisplacementMoments, displacement_moments
+from .moments import Moments, moments, msd, non_gaussian
+from .nongaussian import alpha2_ctrw, alpha2_fractional, alpha2_two_state, msd_two_state
 from .scaling import (
     PowerLawFit,
     fit_power_law,
@@ -9,10 +12,18 @@ from .scaling import (
     msd_fickian,
     msd_fractional,
     msd_jeffreys,
+    msd_kernel,
 )
 
 __all__ = [
+    "DisplacementMoments",
     "Moments",
+    "alpha2_ctrw",
+    "alpha2_fractional",
+    "alpha2_two_state",
+    "displacement_moments",
+    "msd_two_state",
+    "non_gaussian",
     "PowerLawFit",
     "fit_power_law",
     "local_exponent",
@@ -22,4 +33,5 @@ __all__ = [
     "msd_fickian",
     "msd_fractional",
     "msd_jeffreys",
+    "msd_kernel",
 ]

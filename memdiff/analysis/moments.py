@@ -1,4 +1,5 @@
-"""Moments of concentration profiles: mass, mean, variance (MSD about the centroid)."""
+"""Moments of concentration profiles: mass, mean, variance (MSD about the centroid),
+fourth central moment and the non-Gaussian parameter."""
 
 from __future__ import annotations
 
@@ -8,16 +9,29 @@ import numpy as np
 
 from .. import _validate
 
-__all__ = ["Moments", "moments", "msd"]
+__all__ = ["Moments", "moments", "msd", "non_gaussian"]
 
 
 @dataclass(frozen=True)
 class Moments:
-    """Per time row: ``mass`` = Σ c Δz, ``mean`` = Σ z c / Σ c, ``variance`` = Σ (z - mean)² c / Σ c."""
+    r"""Per time row: ``mass`` = Σ c Δz, ``mean`` = Σ z c / Σ c, ``variance`` = Σ (z - mean)² c / Σ c,
+    ``fourth`` = Σ (z - mean)⁴ c / Σ c.
+
+    :attr:`alpha2` is the non-Gaussian parameter
+    :math:`\alpha_2 = \mu_4/(3\mu_2^2) - 1`: zero for a Gaussian, −0.4 for a uniform band,
+    −1 + 1/3 for two symmetric points.
+    """
 
     mass: np.ndarray
     mean: np.ndarray
     variance: np.ndarray
+    fourth: np.ndarray
+
+    @property
+    def alpha2(self) -> np.ndarray:
+        """Non-Gaussian parameter ``fourth / (3 variance²) - 1``."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.fourth / (3.0 * self.variance**2) - 1.0
 
 
 def _cells(z, c, dz):
@@ -36,7 +50,7 @@ def _cells(z, c, dz):
 
 
 def moments(z, c, dz=None) -> Moments:
-    r"""Mass, mean and variance of cell values ``c`` (shape (n_z,) or (n_t, n_z)) at centres ``z``.
+    r"""Mass, mean, variance and fourth central moment of cell values ``c`` (shape (n_z,) or (n_t, n_z)) at centres ``z``.
 
     Cell values are point masses at the centres (:math:`\sum_i c_i\,\Delta z`), the same
     convention as the finite-volume solver; ``dz`` defaults to the spacing of ``z``.
@@ -45,10 +59,17 @@ def moments(z, c, dz=None) -> Moments:
     mass = c.sum(axis=-1) * dz
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = (c * z).sum(axis=-1) * dz / mass
-        var = (c * (z - mean[..., None]) ** 2).sum(axis=-1) * dz / mass
-    return Moments(mass=mass, mean=mean, variance=var)
+        d2 = (z - mean[..., None]) ** 2
+        var = (c * d2).sum(axis=-1) * dz / mass
+        fourth = (c * d2 * d2).sum(axis=-1) * dz / mass
+    return Moments(mass=mass, mean=mean, variance=var, fourth=fourth)
 
 
 def msd(z, c, dz=None) -> np.ndarray:
     """Mean-squared displacement about the centroid: the variance of :func:`moments`."""
     return moments(z, c, dz).variance
+
+
+def non_gaussian(z, c, dz=None) -> np.ndarray:
+    r"""Non-Gaussian parameter :math:`\alpha_2 = \mu_4/(3\mu_2^2) - 1` of each profile (central moments)."""
+    return moments(z, c, dz).alpha2

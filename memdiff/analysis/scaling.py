@@ -19,7 +19,7 @@ import numpy as np
 from .. import _validate
 
 __all__ = ["PowerLawFit", "fit_power_law", "local_exponent", "msd_fickian", "msd_fractional", "msd_jeffreys",
-           "local_exponent_jeffreys"]
+           "local_exponent_jeffreys", "msd_kernel"]
 
 
 def _times(t):
@@ -52,6 +52,45 @@ def msd_jeffreys(t, *, D, k, beta) -> np.ndarray:
     a = k * (1.0 + beta)
     D_F = D * beta / (1.0 + beta)
     return 2.0 * D_F * t - 2.0 * (D - D_F) * np.expm1(-a * t) / a
+
+
+def msd_kernel(kernel, t) -> np.ndarray:
+    r"""MSD from a point source on the infinite line under any memory kernel.
+
+    Multiplying the conservation law by z² and integrating by parts twice gives
+    :math:`d\,\mathrm{MSD}/dt = 2\int_0^t K`, with half the delta inside [0, t], so
+
+    .. math::
+
+        \mathrm{MSD}(t) = 2D_\text{loc}\,t + 2\int_0^t (t-s)\,K_\text{reg}(s)\,ds .
+
+    Closed forms for exponential sums (:math:`\sum_i w_i t^2 F(a_i t)`,
+    :math:`F(x) = (x-1+e^{-x})/x^2`) and Riemann-Liouville kernels
+    (:func:`msd_fractional`); adaptive quadrature (``scipy.integrate.quad``) otherwise.
+    For :class:`~memdiff.kernels.Jeffreys` it is :func:`msd_jeffreys`.
+    """
+    from scipy.integrate import quad
+
+    from ..kernels import MemoryKernel
+    from .nongaussian import _FH
+
+    if not isinstance(kernel, MemoryKernel):
+        raise TypeError(f"kernel must be a MemoryKernel, got {kernel!r}")
+    t = _times(t)
+    rl = kernel.riemann_liouville
+    if rl is not None:
+        return msd_fractional(t, D_alpha=rl.D_alpha, alpha=rl.alpha)
+    out = 2.0 * kernel.local_diffusivity * t
+    es = kernel.exponential_sum()
+    if es is not None:
+        F, _ = _FH(np.multiply.outer(t, es.rates))
+        return out + 2.0 * t**2 * (F @ es.weights)
+    if not kernel.integrable:
+        raise ValueError(f"kernel {kernel!r} is neither integrable at 0 nor a Riemann-Liouville kernel")
+    flat = np.atleast_1d(t)
+    mem = np.array([quad(lambda s, ti=ti: (ti - s) * float(kernel.regular(s)), 0.0, ti, limit=200)[0]
+                    for ti in flat.ravel()]).reshape(flat.shape)
+    return out + 2.0 * mem.reshape(t.shape)
 
 
 def local_exponent_jeffreys(t, *, D, k, beta) -> np.ndarray:

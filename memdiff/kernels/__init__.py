@@ -3,7 +3,7 @@
 :func:`available`, :func:`register`, entry-point group ``memdiff.kernels``)."""
 
 from .base import ExponentialSum, MemoryKernel, RiemannLiouville
-from .registry import ENTRY_POINT_GROUP, available, get, name_of, register
+from .registry import ENTRY_POINT_GROUP, available, get, get_class, name_of, register
 from .builtin import Fickian, Jeffreys, PowerLaw  # noqa: E402  (registers the built-ins)
 
 __all__ = [
@@ -16,6 +16,7 @@ __all__ = [
     "RiemannLiouville",
     "available",
     "get",
+    "get_class",
     "name_of",
     "register",
 ]

@@ -72,6 +72,9 @@ class MemoryKernel(ABC):
 
     #: registry name
     name: ClassVar[str] = ""
+    #: allowed open interval (lo, hi) of each parameter, for fitting (:mod:`memdiff.fit`);
+    #: a parameter not listed is unbounded
+    parameter_bounds: ClassVar[dict[str, tuple[float, float]]] = {}
 
     @property
     def local_diffusivity(self) -> float:

@@ -26,6 +26,7 @@ class Fickian(MemoryKernel):
     """
 
     name = "fickian"
+    parameter_bounds = {"D": (0.0, math.inf)}
     D: float
 
     def __post_init__(self) -> None:
@@ -61,6 +62,7 @@ class Jeffreys(MemoryKernel):
     """
 
     name = "jeffreys"
+    parameter_bounds = {"D": (0.0, math.inf), "k": (0.0, math.inf), "beta": (0.0, math.inf)}
     D: float
     k: float
     beta: float
@@ -104,6 +106,7 @@ class PowerLaw(MemoryKernel):
     """
 
     name = "power_law"
+    parameter_bounds = {"D_alpha": (0.0, math.inf), "alpha": (0.0, 1.0)}
     D_alpha: float
     alpha: float
 

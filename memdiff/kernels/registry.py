@@ -7,7 +7,7 @@ from importlib.metadata import entry_points
 
 from .base import MemoryKernel
 
-__all__ = ["register", "get", "available", "name_of", "ENTRY_POINT_GROUP"]
+__all__ = ["register", "get", "get_class", "available", "name_of", "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "memdiff.kernels"
 _REGISTRY: dict[str, type[MemoryKernel]] = {}
@@ -50,17 +50,22 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def get_class(name: str) -> type[MemoryKernel]:
+    """The kernel class registered as ``name``."""
+    _load_entry_points()
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown kernel {name!r}; available: {', '.join(available())}") from None
+
+
 def get(name: str, **params) -> MemoryKernel:
     """Create the kernel registered as ``name`` with ``params``.
 
     >>> get("jeffreys", D=1.0, k=200.0, beta=1/9)
     Jeffreys(D=1.0, k=200.0, beta=0.1111111111111111)
     """
-    _load_entry_points()
-    try:
-        cls = _REGISTRY[name]
-    except KeyError:
-        raise ValueError(f"unknown kernel {name!r}; available: {', '.join(available())}") from None
+    cls = get_class(name)
     try:
         return cls(**params)
     except TypeError as exc:
