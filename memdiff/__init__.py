@@ -4,7 +4,7 @@ Fickian, Jeffreys-type (exponential memory) and fractional (power-law memory)
 axial diffusion of grains in a rotating drum, after Christov & Stone.
 """
 
-from . import analysis, exact, kernels, quadrature
+from . import analysis, exact, fit, kernels, quadrature
 from ._checkpoint import resume
 from ._stepping import NonFiniteStateError
 from ._version import __version__
@@ -29,6 +29,7 @@ __all__ = [
     "__version__",
     "analysis",
     "exact",
+    "fit",
     "kernels",
     "load",
     "mittag_leffler",

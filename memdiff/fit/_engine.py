@@ -1,0 +1,151 @@
+r"""The least-squares engine shared by :func:`fit_msd` and :func:`fit_profiles`.
+
+With data y, model f(θ) and Gaussian errors of covariance Σ (``sigma``), the fit minimises
+:math:`\|L^{-1}(y - f(\theta))\|^2`, :math:`\Sigma = LL^T`. Without ``sigma`` the errors are
+taken independent with one unknown level, estimated by maximum likelihood. In
+``scale="log"`` the residuals are :math:`\log y - \log f` and Σ is carried over by the
+delta method (:math:`\Sigma_{ij}/(y_iy_j)`); the log-likelihood reported is still that of
+y itself (the Jacobian :math:`-\sum\log y_i` is included), so AIC and BIC compare across
+scales. The optimiser works in unbounded variables (log for positive parameters, logit
+for intervals); the covariance is carried back by the chain rule.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import cho_factor, solve_triangular
+from scipy.optimize import least_squares
+
+from ._models import Model, check_start, to_internal, to_natural
+from ._result import FitResult, frozen_mapping, information
+
+SCALES = ("linear", "log")
+
+
+class _Whitener:
+    """Applies :math:`L^{-1}` for the error model; ``logdet`` is :math:`\\log\\det\\Sigma`."""
+
+    def __init__(self, sigma, y, scale):
+        n = y.size
+        self.known = sigma is not None
+        if sigma is None:
+            self.apply = lambda r: r
+            self.logdet = 0.0
+            return
+        s = np.asarray(sigma, dtype=float)
+        if not np.all(np.isfinite(s)):
+            raise ValueError("sigma must be finite")
+        if y.ndim == 1 and s.ndim == 2 and s.shape == (n, n) and n > 1:
+            cov = s / np.outer(y, y) if scale == "log" else s
+            try:
+                low, _ = cho_factor(cov, lower=True)
+            except np.linalg.LinAlgError:
+                raise ValueError("sigma, given as a covariance matrix, must be symmetric positive definite") from None
+            low = np.tril(low)
+            self.apply = lambda r: solve_triangular(low, r, lower=True)
+            self.logdet = 2.0 * float(np.log(np.diag(low)).sum())
+            return
+        try:
+            s = np.broadcast_to(s, y.shape).astype(float).ravel()
+        except ValueError:
+            raise ValueError(f"sigma must be a scalar, an array of the data's shape {y.shape} or a "
+                             f"({n}, {n}) covariance matrix, got shape {np.shape(sigma)}") from None
+        if np.any(s <= 0):
+            raise ValueError(f"sigma must be > 0, got {float(s[s <= 0][0])!r}")
+        if scale == "log":
+            s = s / np.abs(y).ravel()
+        inv = 1.0 / s
+        self.apply = lambda r: r * inv
+        self.logdet = 2.0 * float(np.log(s).sum())
+
+
+def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, starts, max_nfev=None) -> FitResult:
+    """Fit ``forward(theta: dict) -> array like y`` to ``y`` from each of ``starts`` (dicts); keep the best."""
+    if scale not in SCALES:
+        raise ValueError(f"scale must be one of {', '.join(map(repr, SCALES))}, got {scale!r}")
+    shape = y.shape
+    yf = y.ravel()
+    if scale == "log" and np.any(yf <= 0):
+        raise ValueError("scale='log' needs data > 0 (drop t = 0 points, or use scale='linear')")
+    data = np.log(yf) if scale == "log" else yf
+    white = _Whitener(sigma, y, scale)
+    fixed = dict(fixed or {})
+    unknown = sorted(set(fixed) - set(model.names))
+    if unknown:
+        raise ValueError(f"fixed has unknown parameters {unknown}; model {model.name!r} has {list(model.names)}")
+    check_start(model, fixed)
+    free = tuple(n for n in model.names if n not in fixed)
+    if not free:
+        raise ValueError("fixed holds every parameter; nothing is left to fit")
+    bounds = dict(zip(model.names, model.bounds))
+    if yf.size < len(free) + (0 if white.known else 1):
+        raise ValueError(f"{yf.size} data points cannot determine {len(free)} parameters")
+
+    def theta_of(u):
+        theta, dtheta = dict(fixed), []
+        for n, ui in zip(free, u):
+            v, d = to_natural(float(ui), bounds[n])
+            theta[n] = v
+            dtheta.append(d)
+        return theta, np.array(dtheta)
+
+    def residual(u):
+        theta, _ = theta_of(u)
+        try:
+            f = np.asarray(forward(theta), dtype=float).ravel()
+        except (ValueError, FloatingPointError, ArithmeticError):
+            # a trial point where the model is undefined (e.g. overflowing rates): reject it
+            return np.full(yf.size, 1e150)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.log(f) if scale == "log" else f
+        r = white.apply(data - g)
+        return np.where(np.isfinite(r), r, 1e150)
+
+    best = None
+    for start in starts:
+        start = {**start, **fixed}
+        check_start(model, start)
+        missing = [n for n in free if n not in start]
+        if missing:
+            raise ValueError(f"p0 must give a starting value for {missing} (model {model.name!r})")
+        u0 = np.array([to_internal(start[n], bounds[n]) for n in free])
+        res = least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=max_nfev)
+        if best is None or res.cost < best.cost:
+            best = res
+    theta, dtheta = theta_of(best.x)
+    r = best.fun
+    chi2 = float(r @ r)
+    n = yf.size
+    p = len(free)
+    jac = best.jac
+    _, sv, vt = np.linalg.svd(jac, full_matrices=False)
+    keep = sv > sv[0] * 1e-12 * max(jac.shape) if sv.size else sv
+    cov_u = (vt[keep].T / sv[keep] ** 2) @ vt[keep]
+    if white.known:
+        sigma_hat = None
+        loglike = -0.5 * chi2 - 0.5 * (n * math.log(2.0 * math.pi) + white.logdet)
+    else:
+        sigma_hat = math.sqrt(chi2 / n)
+        cov_u = cov_u * (chi2 / (n - p) if n > p else math.inf)
+        loglike = -0.5 * n * (math.log(2.0 * math.pi * max(chi2, 1e-300) / n) + 1.0)
+    if scale == "log":
+        loglike -= float(np.log(yf).sum())
+    cov = cov_u * np.outer(dtheta, dtheta)
+    stderr = {nm: 0.0 for nm in model.names}
+    stderr.update({nm: float(math.sqrt(max(cov[i, i], 0.0))) for i, nm in enumerate(free)})
+    f = np.asarray(forward(theta), dtype=float).reshape(shape)
+    k = p + (0 if white.known else 1)
+    aic, aicc, bic = information(loglike, k, n)
+    cov.setflags(write=False)
+    f.setflags(write=False)
+    resid = y - f
+    resid.setflags(write=False)
+    return FitResult(
+        model=model.name, kind=kind, params=frozen_mapping({nm: theta[nm] for nm in model.names}),
+        stderr=frozen_mapping(stderr), cov=cov, free=free, fixed=tuple(fixed), fitted=f, residuals=resid,
+        chi2=chi2, loglike=float(loglike), n_data=int(n), n_params=int(k), aic=aic, aicc=aicc, bic=bic,
+        sigma_hat=sigma_hat, scale=scale, success=bool(best.success), message=str(best.message),
+        nfev=int(best.nfev), kernel_class=model.cls,
+    )
