@@ -4,7 +4,7 @@ Fickian, Jeffreys-type (exponential memory) and fractional (power-law memory)
 axial diffusion of grains in a rotating drum, after Christov & Stone.
 """
 
-from . import analysis, exact, fit, kernels, quadrature
+from . import analysis, exact, fit, kernels, particles, quadrature
 from ._checkpoint import resume
 from ._stepping import NonFiniteStateError
 from ._version import __version__
@@ -33,6 +33,7 @@ __all__ = [
     "kernels",
     "load",
     "mittag_leffler",
+    "particles",
     "quadrature",
     "resume",
     "solve",

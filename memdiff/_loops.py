@@ -185,3 +185,64 @@ def reciprocal_series(b):
     for m in range(1, N):
         r[m] = -np.dot(b[1:m + 1], r[m - 1::-1]) * r[0]
     return r
+
+
+# -- tagged-grain Monte Carlo: scalar Python twins, draw for draw ----------------------
+
+
+def _fold(y, L, walls):
+    if not walls or -L <= y <= L:
+        return y  # inside: no rounding from the shift by L
+    u = (y + L) % (4.0 * L)
+    if u > 2.0 * L:
+        u = 4.0 * L - u
+    return u - L
+
+
+def run_two_state(x, mobile, y0, mobile0, t, D, k, beta, L, walls, rng):
+    n_t, n = x.shape
+    rates = {True: k, False: k * beta}
+    times = [float(tj) for tj in t]
+    for p in range(n):
+        y = float(y0[p])
+        m = bool(mobile0[p])
+        s = rng.standard_exponential() / rates[m]
+        last = 0.0
+        for j, tj in enumerate(times):
+            # the switches in (last, tj], then the mobile time of the interval
+            tau = 0.0
+            while s <= tj:
+                tau += (s - last) if m else 0.0
+                last, m = s, not m
+                s = last + rng.standard_exponential() / rates[m]
+            tau += (tj - last) if m else 0.0
+            last = tj
+            if tau > 0.0:
+                y += math.sqrt(2.0 * D * tau) * rng.standard_normal()
+            x[j, p] = _fold(y, L, walls)
+            mobile[j, p] = m
+    return OK
+
+
+def run_ctrw(x, y0, t, alpha, tau, sigma, L, walls, rng):
+    n_t, n = x.shape
+    a_pi = alpha * math.pi
+
+    def wait():
+        u = 1.0 - rng.random()
+        v = 1.0 - rng.random()
+        return -tau * math.log(u) * (math.sin(a_pi * (1.0 - v)) / math.sin(a_pi * v)) ** (1.0 / alpha)
+
+    times = [float(tj) for tj in t]
+    for p in range(n):
+        y = float(y0[p])
+        s = wait()
+        for j, tj in enumerate(times):
+            jumps = 0
+            while s <= tj:
+                jumps += 1
+                s += wait()
+            if jumps:
+                y += sigma * math.sqrt(jumps) * rng.standard_normal()
+            x[j, p] = _fold(y, L, walls)
+    return OK

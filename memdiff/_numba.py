@@ -397,3 +397,93 @@ def reciprocal_series(b):
             acc += b[k] * r[m - k]
         r[m] = -acc * r[0]
     return r
+
+
+# -- tagged-grain Monte Carlo (memdiff.particles) -------------------------------------
+#
+# One particle at a time, all of its output times before the next particle: the only
+# arrays are the outputs (n_t, n_particles), and the order of the random draws is fixed
+# by the particle index alone, which is what lets memdiff._loops reproduce it draw for
+# draw. Positions are kept unfolded (free motion on the line) and folded into [-L, L]
+# only when stored, which is exact for reflecting walls (method of images).
+
+
+@njit(cache=True, inline="always")
+def _fold(y, L, walls):
+    """Reflect the unfolded coordinate ``y`` into [-L, L]; the identity when not ``walls``."""
+    if not walls or -L <= y <= L:
+        return y  # inside: no rounding from the shift by L
+    u = (y + L) % (4.0 * L)
+    if u > 2.0 * L:
+        u = 4.0 * L - u
+    return u - L
+
+
+@njit(cache=True)
+def run_two_state(x, mobile, y0, mobile0, t, D, k, beta, L, walls, rng):
+    """Exact two-state (mobile/frozen) grains, written into ``x`` and ``mobile`` (n_t, n).
+
+    Per particle: the next switch is ``Exp(rate)`` after the last one (rate ``k`` when
+    mobile, ``k beta`` when frozen); the time spent mobile between consecutive output
+    times is summed exactly over every switch in between, and ``y`` gains
+    ``sqrt(2 D tau_mobile) N(0, 1)``, one normal per output time with tau_mobile > 0.
+    Draw order per particle: the first switch, then for each output time the switches
+    inside it in order, then its normal. ``t`` (n_t,) is non-decreasing and >= 0.
+    """
+    n_t, n = x.shape
+    two_D = 2.0 * D
+    on_rate = k * beta
+    for p in range(n):
+        y = y0[p]
+        m = mobile0[p]
+        s = rng.standard_exponential() / (k if m else on_rate)
+        last = 0.0
+        for j in range(n_t):
+            tj = t[j]
+            tau = 0.0
+            while s <= tj:
+                if m:
+                    tau += s - last
+                last = s
+                m = not m
+                s = last + rng.standard_exponential() / (k if m else on_rate)
+            if m:
+                tau += tj - last
+            last = tj
+            if tau > 0.0:
+                y += math.sqrt(two_D * tau) * rng.standard_normal()
+            x[j, p] = _fold(y, L, walls)
+            mobile[j, p] = m
+    return OK
+
+
+@njit(cache=True)
+def run_ctrw(x, y0, t, alpha, tau, sigma, L, walls, rng):
+    """Continuous-time random walk with Mittag-Leffler waiting times, into ``x`` (n_t, n).
+
+    Waiting time ``w = tau (-ln U) (sin(alpha pi (1-V)) / sin(alpha pi V))^(1/alpha)``
+    with ``U = 1 - random()``, ``V = 1 - random()`` (drawn in that order), which is
+    ``sin(alpha pi)/tan(alpha pi V) - cos(alpha pi)`` written without cancellation.
+    Jumps are N(0, sigma^2); the n_j jumps between two output times add up to
+    ``sigma sqrt(n_j) N(0, 1)``, one normal per output time with n_j > 0. Renewal at 0.
+    """
+    n_t, n = x.shape
+    a_pi = alpha * math.pi
+    inv_alpha = 1.0 / alpha
+    for p in range(n):
+        y = y0[p]
+        u = 1.0 - rng.random()
+        v = 1.0 - rng.random()
+        s = -tau * math.log(u) * (math.sin(a_pi * (1.0 - v)) / math.sin(a_pi * v)) ** inv_alpha
+        for j in range(n_t):
+            tj = t[j]
+            jumps = 0
+            while s <= tj:
+                jumps += 1
+                u = 1.0 - rng.random()
+                v = 1.0 - rng.random()
+                s += -tau * math.log(u) * (math.sin(a_pi * (1.0 - v)) / math.sin(a_pi * v)) ** inv_alpha
+            if jumps > 0:
+                y += sigma * math.sqrt(jumps) * rng.standard_normal()
+            x[j, p] = _fold(y, L, walls)
+    return OK

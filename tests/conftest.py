@@ -29,3 +29,7 @@ def pytest_configure(config):
     memdiff.solve_two_species(grid, c0, c0, D=1.0, k=1.0, beta=1.0, t_final=0.01, dt=0.002)
     memdiff._numba.reciprocal_series(np.ones(3))
     memdiff._numba.exponential_phi(0.5)
+    from memdiff import particles
+
+    particles.two_state(2, D=1.0, k=1.0, beta=1.0, t=[0.0, 0.1], seed=0)
+    particles.ctrw(2, alpha=0.5, D_alpha=1.0, t=[0.0, 0.1], seed=0, tau=0.01)

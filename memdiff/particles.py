@@ -1,0 +1,357 @@
+r"""Monte Carlo of tagged grains on the tumbler, exact in time.
+
+Two microscopic models whose densities are the continuum models of memdiff:
+
+* :func:`two_state` -- each grain is mobile (Brownian, diffusivity D) or frozen, and
+  switches mobile -> frozen at rate k and back at rate kβ: the two-species model of
+  Eq. ``react_diff``, whose mobile/frozen densities are c_d/c_nd.
+* :func:`ctrw` -- a continuous-time random walk with Mittag-Leffler waiting times and
+  Gaussian jumps, whose density converges (as the time scale τ -> 0) to the
+  time-fractional model Eq. ``tfrac_de``.
+
+No time step: switching and renewal times are drawn exactly, and the displacement
+between two output times is one Gaussian with the summed variance. Each grain keeps
+an unfolded coordinate y (free motion on the line); the reported position is
+
+.. math::
+
+    u = (y + L) \bmod 4L,\qquad u \leftarrow 4L - u \text{ if } u > 2L,\qquad x = u - L,
+
+which maps free Brownian motion onto reflected Brownian motion on [-L, L] (method of
+images) and a walk with symmetric jumps onto the mirror-reflecting walk, so the walls
+conserve grains by construction. ``L = math.inf`` is the free line.
+
+The loops are compiled (:mod:`memdiff._numba`, twins in :mod:`memdiff._loops`) and
+hold nothing but the outputs, so 10^6 grains need only ``n_t * n_particles`` values.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import types
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _numba, _validate
+from .grid import Grid
+
+__all__ = ["ParticleSample", "ctrw", "two_state"]
+
+SPECIES = ("all", "mobile", "frozen")
+EXPECTED_JUMPS = 1000  # the default tau of ctrw gives this many jumps by max(t)
+
+
+@dataclass(frozen=True, eq=False)
+class ParticleSample:
+    r"""Positions of tagged grains at the output times.
+
+    Attributes
+    ----------
+    model : str
+        ``"two_state"`` or ``"ctrw"``.
+    t : ndarray, shape (n_t,)
+        Output times (non-decreasing, >= 0).
+    x : ndarray, shape (n_t, n_particles)
+        Positions in [-L, L] (unfolded positions on the line when L is infinite).
+    x0 : ndarray, shape (n_particles,)
+        Positions at t = 0.
+    mobile : ndarray of bool, shape (n_t, n_particles), or None
+        State at each output time (``two_state``); None for ``ctrw``.
+    L : float
+        Half-length of the tumbler; ``math.inf`` for the free line.
+    params : Mapping
+        The model parameters, read-only (``D, k, beta`` or ``alpha, D_alpha, tau, jump_std``).
+    seed : int, numpy.random.Generator or None
+        The ``seed`` passed in.
+
+    All arrays are read-only.
+    """
+
+    model: str
+    t: np.ndarray
+    x: np.ndarray
+    x0: np.ndarray
+    mobile: np.ndarray | None
+    L: float
+    params: Mapping
+    seed: int | np.random.Generator | None = None
+
+    @property
+    def n_particles(self) -> int:
+        """Number of grains."""
+        return self.x.shape[1]
+
+    def displacement(self) -> np.ndarray:
+        """``x - x0``, shape (n_t, n_particles) (folded positions: bounded by 2L)."""
+        return self.x - self.x0
+
+    def _mask(self, species: str) -> np.ndarray | None:
+        if species not in SPECIES:
+            raise ValueError(f"species must be one of {', '.join(map(repr, SPECIES))}, got {species!r}")
+        if species == "all":
+            return None
+        if self.mobile is None:
+            raise ValueError(f"species={species!r} needs a two-state sample; model {self.model!r} has only 'all'")
+        return self.mobile if species == "mobile" else ~self.mobile
+
+    def msd(self, species: str = "all") -> np.ndarray:
+        r"""Mean squared displacement per output time, shape (n_t,):
+
+        .. math::
+
+            \mathrm{MSD}(t_j) = \frac{1}{|S_j|}\sum_{p\in S_j}(x_p(t_j) - x_p(0))^2,
+
+        :math:`S_j` all grains, or those mobile (``"mobile"``) or frozen (``"frozen"``)
+        at :math:`t_j` (two-state samples). NaN where :math:`S_j` is empty.
+        """
+        mask = self._mask(species)
+        d2 = self.displacement() ** 2
+        if mask is None:
+            return d2.mean(axis=1)
+        count = mask.sum(axis=1)
+        total = np.where(mask, d2, 0.0).sum(axis=1)
+        out = np.full(self.t.shape, np.nan)
+        np.divide(total, count, out=out, where=count > 0)
+        return out
+
+    def moments(self, species: str = "all", *, covariance: bool = False):
+        """MSD, fourth moment, non-Gaussian parameter and their standard errors per output time,
+        over the grains of ``species`` at each time
+        (:func:`memdiff.analysis.displacement_moments`; ``covariance=True`` adds the MSD
+        covariance across times that :func:`memdiff.fit.fit_msd` takes as ``sigma``)."""
+        from .analysis import displacement_moments
+
+        mask = self._mask(species)
+        d = self.displacement()
+        if mask is not None:
+            d = np.where(mask, d, np.nan)
+        return displacement_moments(d, covariance=covariance)
+
+    def histogram(self, grid: Grid, species: str = "all") -> np.ndarray:
+        r"""Cell values of the grain density, shape (n_t, grid.n_cells):
+
+        .. math::
+
+            c_{j,i} = \frac{\#\{p \in S_j : x_p(t_j) \in \text{cell } i\}}{n\,\Delta z},
+
+        n = ``n_particles``, so :math:`\sum_i c_{j,i}\Delta z` is the fraction of all grains
+        in species :math:`S_j` (1 for ``"all"``) -- the same normalisation as c_d and c_nd
+        of :func:`memdiff.exact.two_species_pulse`. ``grid.L`` must equal ``L`` (finite).
+        """
+        if not isinstance(grid, Grid):
+            raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
+        if not math.isfinite(self.L) or grid.L != self.L:
+            raise ValueError(f"grid must span the sample's [-L, L] with L = {self.L!r}, got grid.L = {grid.L!r}")
+        mask = self._mask(species)
+        n_cells = grid.n_cells
+        out = np.empty((self.t.size, n_cells))
+        scale = 1.0 / (self.n_particles * grid.dz)
+        for j in range(self.t.size):
+            row = self.x[j] if mask is None else self.x[j][mask[j]]
+            # a grain exactly on the right wall belongs to the last cell
+            idx = np.minimum(((row + self.L) / grid.dz).astype(np.int64), n_cells - 1)
+            out[j] = np.bincount(idx, minlength=n_cells) * scale
+        return out
+
+
+def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=None) -> ParticleSample:
+    r"""Grains switching between a mobile (Brownian) and a frozen state, Eq. ``react_diff``.
+
+    A mobile grain diffuses with diffusivity D and freezes at rate k; a frozen grain
+    stays put and is released at rate kβ. The equilibrium mobile fraction is
+    :math:`p = \beta/(1+\beta)`; from an equilibrium start, on the free line
+
+    .. math::
+
+        \langle (x-x_0)^2\rangle = 2D_F t,\quad D_F = Dp,\qquad
+        \langle (x-x_0)^2\rangle_\text{mobile at t} = 2D_F t + 2(D-D_F)\frac{1-e^{-at}}{a},
+        \quad a = k(1+\beta),
+
+    and the mobile fraction from an all-mobile start is :math:`p + (1-p)e^{-at}`.
+
+    Parameters
+    ----------
+    n_particles : int
+        Number of grains (>= 1).
+    D, k, beta : float
+        Diffusivity of mobile grains, freezing rate, and ratio release rate / k (> 0).
+    t : float or 1-D array_like
+        Output times, non-decreasing, >= 0 (t = 0 gives x0 and the initial states).
+    L : float, optional
+        Half-length of the tumbler (> 0, default 1), or ``math.inf`` for the free line.
+    x0 : float or array_like, shape (n_particles,)
+        Initial positions in [-L, L].
+    seed : int, numpy.random.Generator or None
+        Seed of ``numpy.random.default_rng``; a Generator is used (and advanced) as is.
+    mobile0 : None, bool or bool array_like, shape (n_particles,)
+        Initial states; None draws each grain mobile with probability p.
+
+    Returns
+    -------
+    ParticleSample
+        ``model="two_state"``, ``mobile`` the states at the output times.
+
+    Notes
+    -----
+    Exact in time: per grain the switching times are drawn as
+    :math:`\mathrm{Exp}(k)` or :math:`\mathrm{Exp}(k\beta)` waits, the time
+    :math:`\tau_j` spent mobile in :math:`(t_{j-1}, t_j]` is summed over every switch
+    inside, and :math:`y \mathrel{+}= \sqrt{2D\tau_j}\,\xi_j`, :math:`\xi_j \sim N(0,1)`.
+    """
+    n = _validate.positive_int("n_particles", n_particles)
+    D = _validate.positive("D", D)
+    k = _validate.positive("k", k)
+    beta = _validate.positive("beta", beta)
+    t = _times(t)
+    L = _half_length(L)
+    x0 = _initial_positions(x0, n, L)
+    rng = _generator(seed)
+    if mobile0 is None:
+        start = rng.random(n) < beta / (1.0 + beta)
+    else:
+        start = _initial_states(mobile0, n)
+    x = np.empty((t.size, n))
+    mobile = np.empty((t.size, n), dtype=np.bool_)
+    walls = math.isfinite(L)
+    status = _numba.run_two_state(x, mobile, x0, start, t, D, k, beta, L if walls else 0.0, walls, rng)
+    _check(status, "two_state")
+    params = {"D": D, "k": k, "beta": beta}
+    return _sample("two_state", t, x, x0, mobile, L, params, seed)
+
+
+def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) -> ParticleSample:
+    r"""Continuous-time random walk with Mittag-Leffler waiting times, Eq. ``tfrac_de``.
+
+    Renewal at t = 0; waits (exact sampler, Kozubowski; Fulger, Scalas & Germano 2008)
+
+    .. math::
+
+        w = -\tau\ln U\,\Big(\frac{\sin\alpha\pi}{\tan\alpha\pi V} - \cos\alpha\pi\Big)^{1/\alpha}
+          = -\tau\ln U\,\Big(\frac{\sin\alpha\pi(1-V)}{\sin\alpha\pi V}\Big)^{1/\alpha},
+
+    U, V uniform on (0, 1] (α = 1: :math:`\mathrm{Exp}(\tau)`), and jumps
+    :math:`N(0,\sigma^2)`, :math:`\sigma^2 = 2D_\alpha\tau^\alpha`. The number of jumps
+    has :math:`E[N(t)] = (t/\tau)^\alpha/\Gamma(1+\alpha)` and
+    :math:`E[N(N-1)] = 2(t/\tau)^{2\alpha}/\Gamma(1+2\alpha)` exactly, so on the free line
+
+    .. math::
+
+        \langle (x-x_0)^2\rangle = \frac{2D_\alpha t^\alpha}{\Gamma(1+\alpha)},\qquad
+        \langle (x-x_0)^4\rangle = 3\sigma^4 E[N^2]
+
+    at every t whatever τ; as τ -> 0 the density tends to the solution of
+    :math:`\partial_t c = D_\alpha\,{}_0\mathcal D_t^{1-\alpha}\partial_z^2 c`
+    (:func:`memdiff.exact.fractional_pulse`).
+
+    Parameters
+    ----------
+    n_particles : int
+        Number of grains (>= 1).
+    alpha : float
+        Exponent, in (0, 1].
+    D_alpha : float
+        Generalised diffusivity (> 0).
+    t : float or 1-D array_like
+        Output times, non-decreasing, >= 0.
+    L, x0, seed
+        As in :func:`two_state`.
+    tau : float or None
+        Waiting-time scale (> 0). None chooses
+        :math:`\tau = t_\max (1000\,\Gamma(1+\alpha))^{-1/\alpha}`: 1000 expected jumps by
+        max(t) (τ = 1 if max(t) = 0).
+
+    Returns
+    -------
+    ParticleSample
+        ``model="ctrw"``, ``mobile=None``; ``params`` holds ``tau`` and ``jump_std`` = σ.
+
+    Notes
+    -----
+    The :math:`n_j` jumps between two output times are added as one normal of variance
+    :math:`n_j\sigma^2` (exact), so the cost is two uniforms per jump.
+    """
+    n = _validate.positive_int("n_particles", n_particles)
+    alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0, closed="right")
+    D_alpha = _validate.positive("D_alpha", D_alpha)
+    t = _times(t)
+    L = _half_length(L)
+    x0 = _initial_positions(x0, n, L)
+    if tau is None:
+        t_max = float(t.max())
+        tau = t_max * (EXPECTED_JUMPS * math.gamma(1.0 + alpha)) ** (-1.0 / alpha) if t_max > 0 else 1.0
+    else:
+        tau = _validate.positive("tau", tau)
+    rng = _generator(seed)
+    sigma = math.sqrt(2.0 * D_alpha * tau**alpha)
+    x = np.empty((t.size, n))
+    walls = math.isfinite(L)
+    status = _numba.run_ctrw(x, x0, t, alpha, tau, sigma, L if walls else 0.0, walls, rng)
+    _check(status, "ctrw")
+    params = {"alpha": alpha, "D_alpha": D_alpha, "tau": tau, "jump_std": sigma}
+    return _sample("ctrw", t, x, x0, None, L, params, seed)
+
+
+# -- argument checks ----------------------------------------------------------------
+
+
+def _times(t) -> np.ndarray:
+    t = np.atleast_1d(_validate.real_array("t", t, ndim=(0, 1))).copy()
+    if np.any(t < 0):
+        raise ValueError(f"t must be >= 0, got {float(t[t < 0][0])!r} in it")
+    if np.any(np.diff(t) < 0):
+        i = int(np.flatnonzero(np.diff(t) < 0)[0])
+        raise ValueError(f"t must be non-decreasing, got {t[i]!r} before {t[i + 1]!r}")
+    return t
+
+
+def _half_length(L) -> float:
+    if isinstance(L, numbers.Real) and not isinstance(L, bool) and L == math.inf:
+        return math.inf
+    return _validate.positive("L", L)
+
+
+def _initial_positions(x0, n: int, L: float) -> np.ndarray:
+    x0 = _validate.real_array("x0", x0, ndim=(0, 1))
+    if x0.ndim == 1 and x0.shape != (n,):
+        raise ValueError(f"x0 must be a scalar or have shape ({n},), got shape {x0.shape}")
+    if np.any(np.abs(x0) > L):
+        bad = float(x0[np.abs(x0) > L].ravel()[0]) if x0.ndim else float(x0)
+        raise ValueError(f"x0 must lie in [-L, L] = [{-L:g}, {L:g}], got {bad!r} in it")
+    return np.array(np.broadcast_to(x0, (n,)), dtype=float)
+
+
+def _initial_states(mobile0, n: int) -> np.ndarray:
+    arr = np.asarray(mobile0)
+    if arr.dtype != np.bool_:
+        raise TypeError(f"mobile0 must be None, a bool or a bool array, got dtype {arr.dtype}")
+    if arr.ndim not in (0, 1) or (arr.ndim == 1 and arr.shape != (n,)):
+        raise ValueError(f"mobile0 must be a bool or have shape ({n},), got shape {arr.shape}")
+    return np.array(np.broadcast_to(arr, (n,)))
+
+
+def _generator(seed) -> np.random.Generator:
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None:
+        return np.random.default_rng()
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise TypeError(f"seed must be None, an integer >= 0 or a numpy.random.Generator, got {seed!r}")
+    if seed < 0:
+        raise ValueError(f"seed must be None, an integer >= 0 or a numpy.random.Generator, got {seed!r}")
+    return np.random.default_rng(int(seed))
+
+
+def _check(status: int, name: str) -> None:
+    if status != _numba.OK:
+        raise RuntimeError(f"{name}: the compiled loop failed with status {status}")
+
+
+def _sample(model, t, x, x0, mobile, L, params, seed) -> ParticleSample:
+    for a in (t, x, x0, mobile):
+        if a is not None:
+            a.setflags(write=False)
+    return ParticleSample(model=model, t=t, x=x, x0=x0, mobile=mobile, L=L,
+                          params=types.MappingProxyType(params), seed=seed)
