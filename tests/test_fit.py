@@ -279,3 +279,29 @@ class NoParams(kernels.MemoryKernel):
 def test_bad_input_names_the_argument(call, pattern):
     with pytest.raises((ValueError, TypeError), match=pattern):
         call()
+
+
+# --- particle data ---------------------------------------------------------------------
+
+def test_fit_msd_of_particle_data_covers_with_the_sample_covariance():
+    """MSDs of tracked grains are correlated across times (the same grains); fitted by generalised
+    least squares with the sample covariance, the 95% intervals cover the true parameters in
+    >= 85% of 40 seeds (binomial 3-sigma lower limit at 40 replicates), for the flowing-layer grains
+    of the two-state model (Jeffreys) and for the CTRW (fractional)."""
+    t = np.geomspace(0.1, 10.0, 9)
+    cases = [
+        ("jeffreys", {"D": 1.0, "k": 0.9, "beta": 1 / 9},
+         lambda seed: memdiff.particles.two_state(10_000, D=1.0, k=0.9, beta=1 / 9, t=t, L=math.inf,
+                                                  seed=seed).moments("mobile", covariance=True)),
+        ("fractional", {"D_alpha": 1.0, "alpha": 2 / 3},
+         lambda seed: memdiff.particles.ctrw(3000, alpha=2 / 3, D_alpha=1.0, t=t, L=math.inf, seed=seed,
+                                             tau=1e-2).moments(covariance=True)),
+    ]
+    for model, truth, sample in cases:
+        hits = {n: 0 for n in truth}
+        for seed in range(40):
+            m = sample(seed)
+            r = fit_msd(t, m.msd, model=model, sigma=m.msd_cov)
+            for n, v in truth.items():
+                hits[n] += abs(r.params[n] - v) <= 1.96 * r.stderr[n]
+        assert min(hits.values()) >= 34, (model, hits)

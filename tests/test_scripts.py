@@ -52,7 +52,8 @@ def test_history_benchmark_quick(tmp_path):
     assert 0 < res["throughput"]["fraction_of_peak"] <= 1.5
 
 
-@pytest.mark.parametrize("script", ["convergence.py", "msd_tumbler.py", "apparent_exponent.py"])
+@pytest.mark.parametrize("script", ["convergence.py", "msd_tumbler.py", "apparent_exponent.py", "identifiability.py",
+                                    "two_observers.py"])
 def test_experiment_scripts_quick(script, tmp_path):
     args = ["--quick", "--out", str(tmp_path)]
     if script == "convergence.py":

@@ -100,7 +100,10 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
             return np.full(yf.size, 1e150)
         with np.errstate(divide="ignore", invalid="ignore"):
             g = np.log(f) if scale == "log" else f
-        r = white.apply(data - g)
+        diff = data - g
+        if not np.all(np.isfinite(diff)):
+            return np.full(yf.size, 1e150)  # the model is 0, negative or overflowing there: reject
+        r = white.apply(diff)
         return np.where(np.isfinite(r), r, 1e150)
 
     best = None

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .. import _validate
@@ -108,8 +106,6 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
         t0, data, obs = 0.0, c, t
     tau = obs - t0
     mod = resolve(model, p0)
-    probe = mod.kernel([(mod.p0 or {}).get(n, _probe_value(b)) for n, b in zip(mod.names, mod.bounds)])
-    uniform = probe.riemann_liouville is None and probe.exponential_sum() is None
     if mod.p0 is not None and all(n in mod.p0 for n in mod.names):
         starts = [mod.p0]
     else:
@@ -118,6 +114,7 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
     def forward(theta):
         kern = mod.cls(**theta)
         rl = kern.riemann_liouville
+        uniform = rl is None and kern.exponential_sum() is None  # the 'product' rule
         grading = 1.0 if rl is None else min(max((2.0 - rl.alpha) / rl.alpha, 1.0), 3.0)
         tg, idx = _time_grid(tau, substeps, grading, uniform)
         scheme = "l1" if rl is not None else None
@@ -128,17 +125,6 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
         max_nfev = _validate.positive_int("max_nfev", max_nfev)
     return least_squares_fit(mod, forward, data, kind="profiles", sigma=sigma, scale=scale, fixed=fixed,
                              starts=starts, max_nfev=max_nfev)
-
-
-def _probe_value(bound):
-    lo, hi = bound
-    if math.isinf(lo) and math.isinf(hi):
-        return 0.0
-    if math.isinf(hi):
-        return lo + 1.0
-    if math.isinf(lo):
-        return hi - 1.0
-    return 0.5 * (lo + hi)
 
 
 def _msd_of(grid, start, data, tau):
