@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from .. import _validate
+from ..quadrature import exponential_phi
 
 __all__ = ["SPECIES", "alpha2_ctrw", "alpha2_fractional", "alpha2_two_state", "msd_two_state"]
 
@@ -50,24 +51,9 @@ def _times(t):
 
 
 def _FH(x):
-    """F(x) and H(x) of the module docstring, with Taylor series for small x."""
-    x = np.asarray(x, dtype=float)
-    small = x < 1e-2
-    xs = np.where(small, x, 0.0)
-    xl = np.where(small, 1.0, x)
-    # F = sum_j (-x)^j/(j+2)!, H = sum_j (-1)^j (j+1) x^j/(j+2)!  (6 terms: error < 1e-14/8!)
-    F_s = np.zeros_like(x)
-    H_s = np.zeros_like(x)
-    fact = 2.0
-    for j in range(7):
-        term = (-xs) ** j / fact
-        F_s += term
-        H_s += (j + 1) * term
-        fact *= j + 3
-    e = np.exp(-xl)
-    F_l = (xl - 1.0 + e) / xl**2
-    H_l = (1.0 - (1.0 + xl) * e) / xl**2
-    return np.where(small, F_s, F_l), np.where(small, H_s, H_l)
+    """F(x) and H(x) of the module docstring: the one-step exponential weights
+    :func:`memdiff.quadrature.exponential_phi` at unit step (Taylor series for small x)."""
+    return exponential_phi(np.asarray(x, dtype=float), 1.0)
 
 
 def _occupation(t, k, beta, species):
