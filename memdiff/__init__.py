@@ -6,7 +6,7 @@ axial diffusion of grains in a rotating drum, after Christov & Stone.
 
 from . import analysis, exact, fit, kernels, particles, quadrature
 from ._checkpoint import resume
-from ._stepping import NonFiniteStateError
+from ._stepping import NonFiniteStateError, SolveInterrupted
 from ._version import __version__
 from .exact import mittag_leffler
 from .grid import Grid
@@ -21,6 +21,7 @@ from .two_species import solve_two_species
 __all__ = [
     "Grid",
     "NonFiniteStateError",
+    "SolveInterrupted",
     "SolveSpec",
     "Solution",
     "TimeGrid",

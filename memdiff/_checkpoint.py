@@ -78,19 +78,28 @@ class Writer:
             config=np.array(json.dumps(self.config)),
         )
         folder = self.path.parent if str(self.path.parent) else Path(".")
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
+        tmp = None
         try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
             with os.fdopen(fd, "wb") as f:
                 np.savez(f, **arrays)
                 f.flush()
                 os.fsync(f.fileno())
             os.replace(tmp, self.path)
+        except OSError as exc:
+            _discard(tmp)
+            raise OSError(exc.errno, f"checkpoint: could not write {str(self.path)!r} ({exc.strerror or exc}); "
+                                     "the previous checkpoint, if any, is unchanged") from exc
         except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            _discard(tmp)
             raise
         self._last = time.perf_counter()
         self.n_written += 1
+
+
+def _discard(tmp):
+    if tmp is not None and os.path.exists(tmp):
+        os.unlink(tmp)
 
 
 def read(path) -> dict:
@@ -122,20 +131,23 @@ def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False):
 
     data = read(path)
     cfg = data["config"]
-    kernel = kernels.get(cfg["kernel"], **cfg["kernel_params"])
-    grid = Grid(int(cfg["n_cells"]), L=float(cfg["L"]))
-    tg = TimeGrid(data["t"], grading=float(cfg["grading"]))
-    c = np.array(data["state_c"])
-    run = _prepare(kernel, grid, c, tg, cfg["scheme"], cfg["tol"], None)
-    for name, arr in run.state.items():
-        saved = data.get(f"state_{name}")
-        if saved is None or saved.shape != arr.shape:
-            raise ValueError(f"{str(path)!r}: the saved state {name!r} does not fit the rebuilt run")
-        np.copyto(arr, saved)
+
+    def rebuild():
+        kernel = kernels.get(cfg["kernel"], **cfg["kernel_params"])
+        grid = Grid(int(cfg["n_cells"]), L=float(cfg["L"]))
+        tg = TimeGrid(data["t"], grading=float(cfg["grading"]))
+        run = _prepare(kernel, grid, np.array(data["state_c"]), tg, cfg["scheme"], cfg["tol"], None)
+        for name, arr in run.state.items():
+            saved = data.get(f"state_{name}")
+            if saved is None or saved.shape != arr.shape:
+                raise ValueError(f"{str(path)!r}: the saved state {name!r} does not fit the rebuilt run")
+            np.copyto(arr, saved)
+        return run, [row.copy() for row in data["snapshots"]], int(data["n"])
+
+    run, snapshots, n_start = rebuild()
     saves = np.asarray(data["saves"], dtype=np.int64)
     every = checkpoint_every
     if every is None:
         every = cfg["every_steps"] if cfg["every_steps"] is not None else cfg["every_seconds"]
     writer = Writer(path if checkpoint is None else checkpoint, every, run, saves)
-    snapshots = [row.copy() for row in data["snapshots"]]
-    return _execute(run, saves, snapshots, int(data["n"]), float(data["wall"]), progress, writer)
+    return _execute(run, saves, snapshots, n_start, float(data["wall"]), progress, writer, rebuild)

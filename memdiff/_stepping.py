@@ -8,6 +8,8 @@ saved states and turns a loop's status into an exception.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable
 
@@ -27,12 +29,48 @@ _GAUSS3 = leggauss(3)
 
 
 class NonFiniteStateError(FloatingPointError):
-    """The state became non-finite; ``step`` and ``t`` say where."""
+    """The state became non-finite; ``step`` and ``t`` say where.
 
-    def __init__(self, step: int, t: float):
+    ``last_good`` is a :class:`~memdiff.Solution` holding every snapshot saved before the
+    failure and, as its last row, the state after step ``step - 1`` (the last finite
+    one), recomputed deterministically; None when it could not be rebuilt (a resumed run
+    whose checkpoint is gone).
+    """
+
+    def __init__(self, step: int, t: float, last_good=None):
         super().__init__(f"the solution became non-finite at step {step} (t = {t:.6g})")
         self.step = step
         self.t = t
+        self.last_good = last_good
+
+
+class SolveInterrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a solve at a step boundary, cleanly.
+
+    ``step`` and ``t`` are where it stopped, ``partial`` a :class:`~memdiff.Solution` with
+    the snapshots saved so far and the state at ``step`` as its last row, ``checkpoint``
+    the file written on the way out (None if the run had none). It is a
+    ``KeyboardInterrupt``, so code that does not catch it stops as usual; the checkpoint
+    continues with :func:`memdiff.resume` exactly as an uninterrupted run would.
+    """
+
+    def __init__(self, step: int, t: float, partial=None, checkpoint=None):
+        where = f"interrupted at step {step} (t = {t:.6g})"
+        if checkpoint is not None:
+            where += f"; checkpoint written to {str(checkpoint)!r}"
+        super().__init__(where)
+        self.step = step
+        self.t = t
+        self.partial = partial
+        self.checkpoint = checkpoint
+
+
+class _Interrupted(Exception):
+    """Internal: SIGINT arrived; the loop stopped after step ``n``."""
+
+    def __init__(self, n: int, snapshots: list):
+        self.n = n
+        self.snapshots = snapshots
 
 
 def step_count(t_final, dt) -> tuple[float, int, float]:
@@ -125,7 +163,11 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
     bar = _progress_bar(progress, n_steps)
     if bar is not None:
         bar.update(n_start)
-    tick = max(1, n_steps // 200) if (bar is not None or on_chunk is not None) else n_steps
+    # Ctrl-C is deferred to the next chunk boundary, where the state is consistent: at most
+    # n_steps/200 steps away (chunking never changes the result). A second Ctrl-C interrupts
+    # at once, as usual.
+    guard = _SigintGuard()
+    tick = max(1, n_steps // 200) if (bar is not None or on_chunk is not None or guard.active) else n_steps
     max_chunk = max(1, _SOURCE_BUFFER // (3 * grid.n_cells)) if with_source else n_steps
     snapshots = [] if snapshots is None else snapshots
     save_iter = iter([s for s in saves.tolist() if s > n_start or (s == 0 and n_start == 0)])
@@ -137,6 +179,8 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
             snapshots.append(state())
             next_save = next(save_iter, None)
         while n < n_steps:
+            if guard.pressed:
+                raise _Interrupted(n, snapshots)
             stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
             if chunk_every:
                 stop = min(stop, (n // chunk_every + 1) * chunk_every)
@@ -151,10 +195,38 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
                 next_save = next(save_iter, None)
             if on_chunk is not None:
                 on_chunk(n, snapshots, time.perf_counter() - start)
+        if guard.pressed and n < n_steps:
+            raise _Interrupted(n, snapshots)
     finally:
+        guard.release()
         if bar is not None:
             bar.close()
     return snapshots, time.perf_counter() - start
+
+
+class _SigintGuard:
+    """Turns the first SIGINT into a flag (main thread only; elsewhere inactive)."""
+
+    def __init__(self):
+        self.pressed = False
+        self.active = False
+        self._previous = None
+        if threading.current_thread() is not threading.main_thread():
+            return
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+            return  # someone else (a notebook kernel, a test runner) handles SIGINT: leave it
+        self._previous = signal.signal(signal.SIGINT, self._handle)
+        self.active = True
+
+    def _handle(self, signum, frame):
+        if self.pressed:  # the second Ctrl-C: interrupt now
+            raise KeyboardInterrupt
+        self.pressed = True
+
+    def release(self):
+        if self.active:
+            signal.signal(signal.SIGINT, self._previous)
+            self.active = False
 
 
 def _progress_bar(progress, n_steps):

@@ -1,7 +1,9 @@
 """The ``memdiff`` command line.
 
 Bad arguments end with exit code 2 and a one-line message on stderr, never a
-traceback.
+traceback. A solution that became non-finite ends with exit code 1; Ctrl-C during
+``memdiff solve`` stops at a step boundary, writes a final checkpoint when
+``--checkpoint`` was given, says how to resume, and exits with 130.
 """
 
 from __future__ import annotations
@@ -247,8 +249,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    from ._stepping import NonFiniteStateError, SolveInterrupted
+
     try:
         return args.func(args)
+    except SolveInterrupted as stop:
+        tail = f"; continue with: memdiff solve --resume {stop.checkpoint}" if stop.checkpoint is not None else ""
+        print(f"memdiff {args.command}: {stop}{tail}".splitlines()[0], file=sys.stderr)
+        return 130
+    except NonFiniteStateError as exc:
+        print(f"memdiff {args.command}: error: {exc}".splitlines()[0], file=sys.stderr)
+        return 1
     except (ValueError, TypeError, ImportError, OSError) as exc:
         print(f"memdiff {args.command}: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2

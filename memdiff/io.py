@@ -85,16 +85,27 @@ def save(sol: Solution, path) -> Path:
     if not folder.is_dir():
         raise ValueError(f"path: the folder {str(folder)!r} does not exist")
     ds = to_xarray(sol)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        os.close(fd)
         ds.to_netcdf(tmp, engine=_ENGINE, format="NETCDF3_64BIT")
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        _discard(tmp)
+        raise OSError(exc.errno, f"path: could not write {str(path)!r} ({exc.strerror or exc}); "
+                                 "the previous file, if any, is unchanged") from exc
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _discard(tmp)
         raise
     return path
+
+
+def _discard(tmp):
+    if tmp is not None and os.path.exists(tmp):
+        os.unlink(tmp)
 
 
 def load(path) -> Solution:

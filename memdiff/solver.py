@@ -87,7 +87,11 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     ValueError, TypeError
         Bad arguments (the message names the argument, its value and the range).
     memdiff.NonFiniteStateError
-        The state became non-finite (step and time in the message).
+        The state became non-finite (step and time in the message); its ``last_good``
+        holds the snapshots saved before and the last finite state.
+    memdiff.SolveInterrupted
+        Ctrl-C: the run stopped at a step boundary; a final checkpoint is written when
+        one was requested, and ``partial`` holds the solution so far.
     """
     if not isinstance(grid, Grid):
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
@@ -98,9 +102,13 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         raise ValueError("checkpoint: a run with a source cannot be checkpointed (a callable cannot be saved)")
     saves = _stepping.save_steps(save_at, tg.t)
     c = _stepping.initial_field("c0", c0, grid)
-    run = _prepare(kernel, grid, c, tg, scheme, tol, source)
+    run = _prepare(kernel, grid, c.copy(), tg, scheme, tol, source)
     ckpt = None if checkpoint is None else _checkpoint.Writer(checkpoint, checkpoint_every, run, saves)
-    return _execute(run, saves, [], 0, 0.0, progress, ckpt)
+
+    def rebuild():
+        return _prepare(kernel, grid, c.copy(), tg, scheme, tol, source), [], 0
+
+    return _execute(run, saves, [], 0, 0.0, progress, ckpt, rebuild)
 
 
 def _prepare(kernel, grid, c, tg, scheme, tol, source):
@@ -144,22 +152,66 @@ class _Run(NamedTuple):
     source: object
 
 
-def _execute(run: _Run, saves, snapshots, n_start, wall_before, progress, ckpt) -> Solution:
+def _execute(run: _Run, saves, snapshots, n_start, wall_before, progress, ckpt, rebuild=None) -> Solution:
+    """Run the loop; turn a failure into an error that keeps the last good state, and Ctrl-C
+    into :class:`SolveInterrupted` after a final checkpoint. ``rebuild()`` returns a fresh
+    ``(run, snapshots, n_start)`` from which the failed run can be replayed."""
     c = run.state["c"]
-    snaps, wall = _stepping.run(
-        run.advance, c.copy, run.grid, run.tg.t, saves, with_source=run.source is not None, progress=progress,
-        n_start=n_start, snapshots=snapshots, on_chunk=None if ckpt is None else ckpt.maybe_write,
-        chunk_every=None if ckpt is None else ckpt.every_steps,
-    )
+    try:
+        snaps, wall = _stepping.run(
+            run.advance, c.copy, run.grid, run.tg.t, saves, with_source=run.source is not None, progress=progress,
+            n_start=n_start, snapshots=snapshots, on_chunk=None if ckpt is None else ckpt.maybe_write,
+            chunk_every=None if ckpt is None else ckpt.every_steps,
+        )
+    except _stepping._Interrupted as stop:
+        path = None
+        if ckpt is not None:
+            ckpt.write(stop.n, stop.snapshots, wall_before)
+            path = ckpt.path
+        steps, rows = _with_state(saves[: len(stop.snapshots)], stop.snapshots, stop.n, c)
+        partial = _solution(run, steps, rows, wall_before)
+        raise _stepping.SolveInterrupted(stop.n, float(run.tg.t[stop.n]), partial, path) from None
+    except _stepping.NonFiniteStateError as err:
+        if rebuild is not None and err.last_good is None:
+            err.last_good = _replay(rebuild, saves, err.step - 1)
+        raise
+    return _solution(run, saves, snaps, wall_before + wall)
+
+
+def _replay(rebuild, saves, last):
+    """Re-run deterministically up to step ``last`` (the last finite one)."""
+    try:
+        run, snapshots, n_start = rebuild()
+        keep = saves[saves <= last]
+        snaps, wall = _stepping.run(run.advance, run.state["c"].copy, run.grid, run.tg.t[: last + 1], keep,
+                                    with_source=run.source is not None, n_start=n_start, snapshots=snapshots)
+    except (ValueError, OSError, _stepping.NonFiniteStateError):
+        return None
+    steps, rows = _with_state(keep, snaps, last, run.state["c"])
+    return _solution(run, steps, rows, wall)
+
+
+def _with_state(steps_saved, snaps, n, c):
+    """The saved rows plus the current state at step ``n`` (unless step n was just saved)."""
+    steps = [int(s) for s in steps_saved]
+    rows = list(snaps)
+    if not steps or steps[-1] != n:
+        steps.append(int(n))
+        rows.append(c.copy())
+    return steps, rows
+
+
+def _solution(run: _Run, steps, snaps, wall) -> Solution:
+    steps = np.asarray(steps, dtype=np.int64)
     return Solution(
-        t=run.tg.t[saves],
+        t=run.tg.t[steps],
         z=run.grid.z.copy(),
         c=np.array(snaps),
         kernel=run.kernel,
         scheme=run.rule.name,
         dt=float(run.tg.steps.max()),
         n_steps=run.tg.n_steps,
-        wall_time=wall_before + wall,
+        wall_time=wall,
         grid=run.grid,
         time_grid=run.tg,
         tol=(run.tol if run.tol is not None else run.rule.default_tol) if run.rule is quadrature.SumOfExponentialsL1 else None,
