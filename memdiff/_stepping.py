@@ -73,11 +73,18 @@ class _Interrupted(Exception):
         self.snapshots = snapshots
 
 
+#: the most steps a run may have (its step times alone take 8 bytes each)
+MAX_STEPS = 10**9
+
+
 def step_count(t_final, dt) -> tuple[float, int, float]:
     """Validate; return ``(t_final, n_steps, dt_used)`` with ``dt_used = t_final / n_steps <= dt``."""
     t_final = _validate.positive("t_final", t_final)
     dt = _validate.positive("dt", dt)
     ratio = t_final / dt
+    if not ratio <= MAX_STEPS:
+        raise ValueError(f"dt must be >= t_final / {MAX_STEPS:.0e} = {t_final / MAX_STEPS:.3g} (at most "
+                         f"{MAX_STEPS:.0e} steps), got {dt!r}: t_final / dt = {ratio:.3g} steps")
     n_steps = max(1, math.ceil(ratio - 1e-9 * ratio))
     return t_final, n_steps, t_final / n_steps
 
@@ -135,8 +142,17 @@ def initial_field(name: str, c0, grid: Grid) -> np.ndarray:
 def source_values(source: Callable, grid: Grid, t: np.ndarray) -> np.ndarray:
     """``s(t_j, z_i)``, shape (len(t), n_cells)."""
     t = np.asarray(t, dtype=float).reshape(-1, 1)
-    vals = np.asarray(source(t, grid.z[None, :]), dtype=float)
-    return np.array(np.broadcast_to(vals, (t.shape[0], grid.n_cells)))
+    try:
+        vals = np.asarray(source(t, grid.z[None, :]), dtype=float)
+        out = np.array(np.broadcast_to(vals, (t.shape[0], grid.n_cells)))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"source(t, z) must return real values broadcastable to (len(t), n_cells) = "
+                         f"({t.shape[0]}, {grid.n_cells}) for t of shape (m, 1) and z of shape (1, n_cells) "
+                         f"({type(exc).__name__}: {exc})") from None
+    if not np.all(np.isfinite(out)):
+        i = int(np.argwhere(~np.isfinite(out))[0, 0])
+        raise ValueError(f"source(t, z) must be finite, got {out[~np.isfinite(out)][0]!r} at t = {float(t[i, 0]):.6g}")
+    return out
 
 
 def source_integrals(source: Callable, grid: Grid, t: np.ndarray, n0: int, n1: int) -> np.ndarray:

@@ -21,6 +21,8 @@ __all__ = [
     "in_interval",
     "positive_int",
     "real_array",
+    "nonnegative_array",
+    "boolean",
 ]
 
 
@@ -85,6 +87,21 @@ def real_array(name: str, value, *, ndim: tuple[int, ...] | None = None) -> np.n
         bad = float(arr[~np.isfinite(arr)].ravel()[0])
         raise ValueError(f"{name} must contain only finite values, got {bad!r} in it")
     return arr
+
+
+def nonnegative_array(name: str, value) -> np.ndarray:
+    """A float64 array of finite entries ``>= 0`` (any shape)."""
+    arr = real_array(name, value)
+    if np.any(arr < 0):
+        raise ValueError(f"{name} must be >= 0, got {float(arr[arr < 0].ravel()[0])!r} in it")
+    return arr
+
+
+def boolean(name: str, value) -> bool:
+    """``True`` or ``False`` (numpy bools too); anything else is a TypeError."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise TypeError(f"{name} must be True or False, got {value!r}")
 
 
 def _real_or_raise(name: str, value, rng: str) -> float:

@@ -95,6 +95,7 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     """
     if not isinstance(grid, Grid):
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
+    progress = _validate.boolean("progress", progress)
     tg = _time_grid(t_final, dt, time_grid)
     if source is not None and not callable(source):
         raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")

@@ -48,6 +48,7 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
     D = _validate.positive("D", D)
     k = _validate.positive("k", k)
     beta = _validate.positive("beta", beta)
+    progress = _validate.boolean("progress", progress)
     t_final, n_steps, dt_used = _stepping.step_count(t_final, dt)
     t = dt_used * np.arange(n_steps + 1)
     t[-1] = t_final

@@ -28,8 +28,9 @@ needs_default_sigint = pytest.mark.skipif(
 
 
 def blow_up_after(t_bad):
-    """A source that is zero, then infinite from t_bad on: the state turns non-finite there."""
-    return lambda t, z: np.where(t >= t_bad, np.inf, 0.0) + 0.0 * z
+    """A source that is zero, then the largest float from t_bad on: finite itself, but the state
+    it drives overflows to inf in that step."""
+    return lambda t, z: np.where(t >= t_bad, np.finfo(float).max, 0.0) + 0.0 * z
 
 
 @pytest.mark.parametrize("kernel, scheme", [(JEFF, None), (JEFF, "product"), (kernels.PowerLaw(1.0, 0.5), "l1"),
@@ -46,10 +47,12 @@ def test_non_finite_state_names_step_and_keeps_the_last_good_state(kernel, schem
     # the last row is the state after step (step - 1), and the earlier rows are the saves before
     assert good.t[-1] == pytest.approx(err.t - 0.01, abs=1e-12)
     assert good.t[:-1] == pytest.approx(saves[saves < good.t[-1] - 1e-12])
-    # the same run without the source, saved there (the same steps: the start-up sub-steps depend on
-    # the number of steps, so a run stopped earlier by t_final would be another discretisation)
-    ref = memdiff.solve(kernel, GRID, C0, t_final=1.0, dt=0.01, scheme=scheme, save_at=[good.t[-1]])
-    np.testing.assert_array_equal(good.c[-1], ref.c[-1])
+    # before the source switches on, the replayed rows are those of the same run without it (the same
+    # steps: the start-up sub-steps depend on the number of steps, so compare within one discretisation)
+    early = good.t < 0.555 - 0.01
+    ref = memdiff.solve(kernel, GRID, C0, t_final=1.0, dt=0.01, scheme=scheme, save_at=good.t[early])
+    np.testing.assert_array_equal(good.c[early], ref.c)
+    assert early.sum() >= 5
 
 
 def test_non_finite_in_the_first_step_keeps_the_initial_state():

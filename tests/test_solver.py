@@ -251,10 +251,15 @@ def test_power_law_alpha_range(alpha):
 
 def test_non_finite_state_names_step_and_time():
     grid = memdiff.Grid(10)
-    source = lambda t, z: np.where(t > 0.35, np.inf, 0.0) * np.ones_like(z)
-    with pytest.raises(memdiff.NonFiniteStateError, match=r"non-finite at step 4 \(t = 0.4\)") as info:
+    # a finite source that drives the state to ~1e307 in step 4 and past the largest float in step 5
+    # (an infinite source is refused as bad input)
+    source = lambda t, z: np.where(t > 0.35, np.finfo(float).max, 0.0) * np.ones_like(z)
+    with pytest.raises(memdiff.NonFiniteStateError, match=r"non-finite at step 5 \(t = 0.5\)") as info:
         memdiff.solve(KERN, grid, np.ones(10), t_final=1.0, dt=0.1, source=source)
-    assert info.value.step == 4 and info.value.t == pytest.approx(0.4)
+    assert info.value.step == 5 and info.value.t == pytest.approx(0.5)
+    with pytest.raises(ValueError, match=r"source\(t, z\) must be finite, got .*inf.* at t = 0.4"):
+        memdiff.solve(KERN, grid, np.ones(10), t_final=1.0, dt=0.1,
+                      source=lambda t, z: np.where(t > 0.35, np.inf, 0.0) * np.ones_like(z))
 
 
 def test_kernel_with_non_finite_values_is_refused_up_front():

@@ -41,6 +41,12 @@ def mittag_leffler(z, alpha, beta=1.0):
     if zarr.dtype.kind not in "biufc":
         raise TypeError(f"z must be an array of real or complex numbers, got {z!r}")
     real = zarr.dtype.kind != "c"
+    if np.any(np.isnan(zarr)):
+        raise ValueError("z must not contain NaN")
+    if real and np.any(np.isposinf(zarr)):
+        raise ValueError("z = +inf: E_alpha,beta(z) grows without bound there; z must be finite or -inf")
+    if not real and np.any(np.isinf(zarr)):
+        raise ValueError("z must be finite when complex")
     zc = np.atleast_1d(zarr).astype(complex)
     minus_inf = np.atleast_1d(np.isneginf(zarr)) if real else np.zeros(zc.shape, dtype=bool)
     out = np.empty(zc.shape, dtype=complex)

@@ -13,7 +13,7 @@ __all__ = ["fickian_pulse", "heat_modes"]
 def heat_modes(x, T, *, D=1.0):
     r"""Mode factor :math:`e^{-D x T}` of :math:`\partial_T c = D\,\partial_Z^2 c` (x the eigenvalue of :math:`-\partial_Z^2`)."""
     D = _validate.positive("D", D)
-    return np.exp(-D * np.asarray(x, dtype=float) * np.asarray(T, dtype=float))
+    return np.exp(-D * _validate.nonnegative_array("x", x) * _validate.nonnegative_array("T", T))
 
 
 def fickian_pulse(Z, T, *, beta, ell, n_terms=_series.DEFAULT_N_TERMS, sigma=False):

@@ -16,7 +16,7 @@ def fractional_modes(x, T, *, alpha, D_alpha=1.0):
     :math:`\partial_T c = D_\alpha\,{}_0\mathcal D_T^{1-\alpha}\partial_Z^2 c`."""
     alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0, closed="right")
     D_alpha = _validate.positive("D_alpha", D_alpha)
-    x, T = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(T, dtype=float))
+    x, T = np.broadcast_arrays(_validate.nonnegative_array("x", x), _validate.nonnegative_array("T", T))
     return mittag_leffler(-D_alpha * x * T**alpha, alpha)
 
 

@@ -133,7 +133,8 @@ def two_species_modes(x, T, a0, b0, *, beta, Da):
     """
     beta = _validate.positive("beta", beta)
     Da = _validate.positive("Da", Da)
-    x, T, a0, b0 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, T, a0, b0)))
+    x, T, a0, b0 = np.broadcast_arrays(_validate.nonnegative_array("x", x), _validate.nonnegative_array("T", T),
+                                       _validate.real_array("a0", a0), _validate.real_array("b0", b0))
     lp, _, sd, m = _eigen(x, beta, Da)
     q = 1.0 + beta - x * Da
     S = 1.0 + beta + x * Da
@@ -169,7 +170,7 @@ def paper_modes(x, T, *, beta, Da, gamma=None):
     beta = _validate.positive("beta", beta)
     Da = _validate.positive("Da", Da)
     gamma = Da if gamma is None else _validate.real_scalar("gamma", gamma)
-    x, T = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(T, dtype=float))
+    x, T = np.broadcast_arrays(_validate.nonnegative_array("x", x), _validate.nonnegative_array("T", T))
     lp, _, sd, _ = _eigen(x, beta, Da)
     N = 1.0 + beta + x * Da * (1.0 - 2.0 * gamma)
     # Delta - N**2, in closed form (no cancellation between the squares).
