@@ -151,7 +151,7 @@ def source_values(source: Callable, grid: Grid, t: np.ndarray) -> np.ndarray:
                          f"({type(exc).__name__}: {exc})") from None
     if not np.all(np.isfinite(out)):
         i = int(np.argwhere(~np.isfinite(out))[0, 0])
-        raise ValueError(f"source(t, z) must be finite, got {out[~np.isfinite(out)][0]!r} at t = {float(t[i, 0]):.6g}")
+        raise ValueError(f"source(t, z) must be finite, got {float(out[~np.isfinite(out)][0])!r} at t = {float(t[i, 0]):.6g}")
     return out
 
 

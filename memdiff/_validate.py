@@ -74,6 +74,8 @@ def positive_int(name: str, value, *, minimum: int = 1) -> int:
 
 def real_array(name: str, value, *, ndim: tuple[int, ...] | None = None) -> np.ndarray:
     """A float64 array with only finite entries; ``ndim`` restricts the dimensions allowed."""
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name} must be an array of real numbers, got complex values")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

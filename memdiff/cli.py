@@ -77,6 +77,18 @@ def _param(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"--param {name}: not a number: {value!r}") from None
 
 
+def _every(text: str) -> int | float:
+    """``--checkpoint-every``: digits count steps, a decimal number seconds."""
+    text = text.strip()
+    if text.isdigit():
+        return int(text)
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--checkpoint-every takes an integer (steps) or a decimal number "
+                                         f"(seconds), got {text!r}") from None
+
+
 def _cmd_kernels(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -125,7 +137,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             raise ValueError("--grading needs --n-steps (a graded grid is defined by its number of steps)")
         kw = dict(t_final=args.t_final, dt=args.dt)
     save_at = None if args.n_saves is None else np.linspace(0.0, args.t_final, args.n_saves)
-    every = None if args.checkpoint_every is None else (int(args.checkpoint_every) if args.checkpoint_every.isdigit() else float(args.checkpoint_every))
+    every = args.checkpoint_every
     sol = solve(kernel, grid, c0, scheme=args.scheme, save_at=save_at, progress=progress, tol=args.tol,
                 checkpoint=args.checkpoint, checkpoint_every=every, **kw)
     path = sol.save(args.out)
@@ -224,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--n-saves", type=int, default=None, help="evenly spaced saved times (default: up to 1001)")
     s.add_argument("--out", type=Path, required=True)
     s.add_argument("--checkpoint", type=Path, help="write the solver state here (atomically) while running")
-    s.add_argument("--checkpoint-every", help="an integer counts steps, a decimal seconds (default 60.0)")
+    s.add_argument("--checkpoint-every", type=_every, help="an integer counts steps, a decimal seconds (default 60.0)")
     s.add_argument("--resume", type=Path, metavar="CHECKPOINT", help="continue the run saved in CHECKPOINT")
     s.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on when stdout is a terminal)")
@@ -262,6 +274,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except (ValueError, TypeError, ImportError, OSError) as exc:
         print(f"memdiff {args.command}: error: {exc}".splitlines()[0], file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"memdiff {args.command}: error: not enough memory for this run (fewer cells, steps or saves?)",
+              file=sys.stderr)
         return 2
 
 
