@@ -86,7 +86,10 @@ def main(argv=None) -> dict:
     grid = memdiff.Grid(n_cells)
     pl = kernels.PowerLaw(D_alpha=1.0, alpha=2 / 3)
     for scheme in ("gl", "l1"):
-        med, all_t = timed(lambda: memdiff.solve(pl, grid, band(grid), t_final=0.1, dt=0.1 / n_steps, scheme=scheme, save_at=[0.1]), args.repeats)
+        med, all_t = timed(
+            lambda scheme=scheme: memdiff.solve(pl, grid, band(grid), t_final=0.1, dt=0.1 / n_steps, scheme=scheme, save_at=[0.1]),
+            args.repeats,
+        )
         rows.append({"case": f"power law {scheme} (direct sums)", "n_cells": n_cells, "n_steps": n_steps, "median_s": med,
                      "times_s": all_t, "cell_steps_per_s": n_cells * n_steps / med, "target": "<= 10 s"})
 

@@ -51,7 +51,8 @@ def time_orders(quick):
     for name, kern, scheme, factor, T, steps, theory in cases:
         for data_name, c0 in (("cosine", cosine), ("band", band)):
             ref = semi_discrete(grid, c0, T, factor)
-            errs = [float(np.abs(memdiff.solve(kern, grid, c0, t_final=T, dt=T / N, scheme=scheme, save_at=[T]).c[-1] - ref).max()) for N in steps]
+            errs = [float(np.abs(memdiff.solve(kern, grid, c0, t_final=T, dt=T / N, scheme=scheme, save_at=[T]).c[-1] - ref).max())
+                    for N in steps]
             rows.append({"kernel": name, "scheme": scheme or "exponential", "data": data_name, "T": T, "steps": steps,
                          "errors": errs, "order": order(T / np.array(steps), errs), "theory": theory})
     return rows
@@ -63,14 +64,16 @@ def graded_orders(quick):
     rows = []
     for a in (0.5, 0.7):
         kern = kernels.PowerLaw(1.0, a)
-        for label, make in (("uniform", lambda N: TimeGrid.uniform(1.0, N)), ("graded r=(2-a)/a", lambda N, a=a: TimeGrid.graded(1.0, N, (2 - a) / a))):
+        for label, make in (("uniform", lambda N: TimeGrid.uniform(1.0, N)),
+                            ("graded r=(2-a)/a", lambda N, a=a: TimeGrid.graded(1.0, N, (2 - a) / a))):
             steps = [100, 200, 400] if quick else [400, 800, 1600, 3200]
             errs = []
             for N in steps:
                 sol = memdiff.solve(kern, grid, c0, time_grid=make(N), scheme="l1")
-                refs = np.array([semi_discrete(grid, c0, t, lambda x, t: exact.fractional_modes(x, t, alpha=a)) for t in sol.t[1:]])
+                refs = np.array([semi_discrete(grid, c0, t, lambda x, t, a=a: exact.fractional_modes(x, t, alpha=a)) for t in sol.t[1:]])
                 errs.append(float(np.abs(sol.c[1:] - refs).max()))
-            rows.append({"alpha": a, "grid": label, "steps": steps, "max_errors": errs, "order": order(1.0 / np.array(steps), errs), "theory": f"{2 - a:g}" if "graded" in label else "< 1"})
+            rows.append({"alpha": a, "grid": label, "steps": steps, "max_errors": errs, "order": order(1.0 / np.array(steps), errs),
+                         "theory": f"{2 - a:g}" if "graded" in label else "< 1"})
     return rows
 
 
@@ -82,8 +85,10 @@ def space_orders(quick):
         for n in cells:
             grid = memdiff.Grid(int(n))
             c0 = np.where(np.abs(grid.z) < 0.2, BETA / (1 + BETA) / 0.4, 0.0)
-            c = memdiff.solve(kernels.Jeffreys(1.0, 200.0, BETA), grid, c0, t_final=T, dt=T / (200 if T < 1 else 6000), save_at=[T]).c[-1]
-            errs.append(float(np.abs(c - exact.two_species_pulse(grid.z, T, beta=BETA, Da=5e-3, ell=0.2, n_terms=20000).cd).sum() * grid.dz))
+            c = memdiff.solve(kernels.Jeffreys(1.0, 200.0, BETA), grid, c0, t_final=T, dt=T / (200 if T < 1 else 6000),
+                              save_at=[T]).c[-1]
+            exact_cd = exact.two_species_pulse(grid.z, T, beta=BETA, Da=5e-3, ell=0.2, n_terms=20000).cd
+            errs.append(float(np.abs(c - exact_cd).sum() * grid.dz))
         rows.append({"T": T, "cells": cells.tolist(), "l1_errors": errs, "order": order(2.0 / cells, errs)})
     return rows
 
@@ -92,15 +97,18 @@ def markdown(res) -> str:
     lines = ["# Convergence study", "", "Written by `python experiments/convergence.py`; measured orders are least-squares fits of",
              "log(error) against log(step). Time errors are against the exact space-discrete solution",
              "(only the time error), space errors against the exact series solution.", "",
-             "## Time, uniform grids (50 cells)", "", "| kernel | scheme | data | T | steps | final error | order | theory |", "|---|---|---|---|---|---|---|---|"]
+             "## Time, uniform grids (50 cells)", "", "| kernel | scheme | data | T | steps | final error | order | theory |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in res["time"]:
-        lines.append(f"| {r['kernel']} | {r['scheme']} | {r['data']} | {r['T']:g} | {r['steps'][0]}–{r['steps'][-1]} | {r['errors'][-1]:.2e} | {r['order']:.2f} | {r['theory']} |")
+        lines.append(f"| {r['kernel']} | {r['scheme']} | {r['data']} | {r['T']:g} | {r['steps'][0]}–{r['steps'][-1]} | "
+                     f"{r['errors'][-1]:.2e} | {r['order']:.2f} | {r['theory']} |")
     lines += ["", "Power law with non-smooth-in-time solutions (E_α(−λt^α)): first order at fixed T; with a",
               "manufactured smooth solution L1 and SOE reach 2 − α (tests/test_solver_convergence.py).", "",
               "## Time, L1 on graded grids (20 cells; error at the worst step time)", "",
               "| α | grid | steps | worst error | order | theory |", "|---|---|---|---|---|---|"]
     for r in res["graded"]:
-        lines.append(f"| {r['alpha']:g} | {r['grid']} | {r['steps'][0]}–{r['steps'][-1]} | {r['max_errors'][-1]:.2e} | {r['order']:.2f} | {r['theory']} |")
+        lines.append(f"| {r['alpha']:g} | {r['grid']} | {r['steps'][0]}–{r['steps'][-1]} | {r['max_errors'][-1]:.2e} | "
+                     f"{r['order']:.2f} | {r['theory']} |")
     lines += ["", "## Space: Jeffreys band (Da = 5e-3) against `exact.two_species_pulse(...).cd`, L1 norm", "",
               "| T | cells | final error | order |", "|---|---|---|---|"]
     for r in res["space"]:

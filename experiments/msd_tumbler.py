@@ -59,7 +59,7 @@ def main(argv=None):
     fig, ax = plt.subplots(figsize=(7.5, 5), constrained_layout=True)
     ax.loglog(r["t"], r["jeffreys"] * MM2, "C0-", label="flowing-layer grains (Jeffreys)")
     ax.loglog(r["t"], r["all"] * MM2, "k--", label=r"all tagged grains: $2D_F t$")
-    ax.loglog(r["t"], r["fractional"] * MM2, "C3-", label=rf"fractional $\alpha=2/3$, $D_\alpha$ matched at 1 h")
+    ax.loglog(r["t"], r["fractional"] * MM2, "C3-", label=r"fractional $\alpha=2/3$, $D_\alpha$ matched at 1 h")
     ax.loglog(r["t_drum"], r["drum"] * MM2, "o", color="0.4", ms=4, mfc="none", label=f"solver, drum 2L = {2e3 * p.L:.0f} mm")
     ax.axhline(r["saturation"] * MM2, color="0.5", ls="-.", lw=1)
     ax.text(2e-2, r["saturation"] * MM2 * 1.3, r"$L^2/3$", color="0.4")

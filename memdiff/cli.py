@@ -172,7 +172,8 @@ def _cmd_msd(args: argparse.Namespace) -> int:
         print(f"{t:.8e},{m:.8e},{e:.6f}" if args.csv else f"{t:14.6e}  {m:14.6e}  {e:14.4f}")
     if args.fit:
         fit = fit_power_law(sol.t, msd, t_min=args.fit[0], t_max=args.fit[1])
-        line = f"fit over [{fit.t_min:g}, {fit.t_max:g}]: exponent {fit.exponent:.4f} +- {fit.stderr:.4f}, prefactor {fit.prefactor:.6g}, {fit.n_points} points"
+        line = (f"fit over [{fit.t_min:g}, {fit.t_max:g}]: exponent {fit.exponent:.4f} +- {fit.stderr:.4f}, "
+                f"prefactor {fit.prefactor:.6g}, {fit.n_points} points")
         print(("# " if args.csv else "") + line)
     return 0
 

@@ -26,6 +26,7 @@ The history starts empty: no flux memory before t = 0, so :math:`q(0) = -D_\text
 
 from __future__ import annotations
 
+import warnings
 from typing import NamedTuple
 
 import numpy as np
@@ -115,6 +116,7 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
 def _prepare(kernel, grid, c, tg, scheme, tol, source):
     """Choose the rule, build the plan and the stepper: ``(kernel, grid, tg, rule, tol, advance, state, source)``."""
     rule = quadrature.select(kernel, scheme)
+    _warn_if_ill_posed(kernel)
     if not tg.is_uniform and rule.name in ("gl", "product"):
         raise ValueError(f"time_grid: scheme {rule.name!r} supports uniform time grids only; "
                          "use 'l1' or 'soe' (power law) or 'exponential' on a graded grid")
@@ -230,6 +232,25 @@ def _time_grid(t_final, dt, time_grid) -> TimeGrid:
         raise ValueError("t_final and dt are required (or pass time_grid)")
     t_final, n_steps, _ = _stepping.step_count(t_final, dt)
     return TimeGrid.uniform(t_final, n_steps)
+
+
+def _warn_if_ill_posed(kernel) -> None:
+    """A kernel whose memory takes away more than its local part gives, D_loc + ∫K_reg < 0, has a
+    negative long-time diffusivity: the continuum problem is then ill-posed (short waves grow
+    without bound) and no scheme can converge. Checked for exponential sums, where the
+    integral is exact."""
+    es = kernel.exponential_sum()
+    if es is None or es.weights.size == 0:
+        return
+    if np.any((es.rates == 0) & (es.weights != 0)):
+        total = -np.inf if np.any(es.weights[es.rates == 0] < 0) else np.inf
+    else:
+        total = float(np.sum(es.weights / es.rates))
+    d_long = kernel.local_diffusivity + total
+    if d_long < 0:
+        warnings.warn(f"kernel {kernel!r}: its long-time diffusivity D_loc + integral of K_reg = {d_long:.4g} is "
+                      "negative, so the problem is ill-posed (anti-diffusion: fine-scale modes grow); "
+                      "the solution will not converge as the grid is refined", RuntimeWarning, stacklevel=4)
 
 
 def _check(what: str, arrays, implicit_weight: float) -> None:

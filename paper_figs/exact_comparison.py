@@ -79,7 +79,8 @@ def make_figure(out_dir: Path, fmt: str = "png") -> Path:
             ax = axes[row, col]
             kw = dict(ell=ELL, n_terms=N_TERMS, sigma=True)
             cons = exact.two_species_pulse(Z, T, beta=BETA, Da=Da, **kw)
-            ax.plot(Z, exact.paper_pulse(Z, T, beta=BETA, Da=Da, **kw), "k-", lw=1.6, label=r"$C_d$, Eq. an_t as printed ($\gamma=\mathrm{Da}$)")
+            ax.plot(Z, exact.paper_pulse(Z, T, beta=BETA, Da=Da, **kw), "k-", lw=1.6,
+                    label=r"$C_d$, Eq. an_t as printed ($\gamma=\mathrm{Da}$)")
             ax.plot(Z, cons.cd, "C0-", lw=1.3, label=r"$c_d$, two-species ($\gamma=1$)")
             ax.plot(Z, cons.cnd * BETA, "C1-", lw=1.0, label=r"$\beta\,c_{nd}$, two-species")
             ax.plot(Z, cons.total * BETA / (1 + BETA), "C2:", lw=1.3, label=r"$D_F\,(c_d+c_{nd})$, two-species")

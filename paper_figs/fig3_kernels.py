@@ -40,7 +40,8 @@ def plot(d: dict):
     a.set_title(r"(a) kernels, $k \simeq k(1+\beta) = 10\ \mathrm{s}^{-1}$", fontsize=10)
     a.legend(fontsize=8, loc="lower right")
     b.loglog(d["t_log"], d["jeffreys_log"], "k-", lw=1.5, label=r"$k\,e^{-k(1+\beta)t}$: exponential")
-    b.loglog(d["t_log"], d["power_law_log"], color="0.5", ls="--", lw=1.5, label=r"$\frac{1-\alpha}{\Gamma(\alpha)}t^{\alpha-2}$: power law")
+    b.loglog(d["t_log"], d["power_law_log"], color="0.5", ls="--", lw=1.5,
+             label=r"$\frac{1-\alpha}{\Gamma(\alpha)}t^{\alpha-2}$: power law")
     b.set_ylim(1e-12, 1e6)
     b.set_xlabel(r"$t - t'$ [s]")
     b.set_ylabel("|regular part of the kernel|")

@@ -29,7 +29,8 @@ def data(quick: bool = False) -> dict:
     c0 = np.exp(-long_grid.z**2 / (2 * 0.1**2))
     n = 400 if quick else 4000
     jeff = memdiff.solve(kernels.Jeffreys(D, K, BETA), long_grid, c0, time_grid=TimeGrid.graded(100.0, n, 3.0), save_at=np.r_[0.0, ts])
-    frac = memdiff.solve(kernels.PowerLaw(D_ALPHA, ALPHA), long_grid, c0, time_grid=TimeGrid.graded(100.0, n, 3.0), scheme="soe", save_at=np.r_[0.0, ts])
+    frac = memdiff.solve(kernels.PowerLaw(D_ALPHA, ALPHA), long_grid, c0, time_grid=TimeGrid.graded(100.0, n, 3.0), scheme="soe",
+                         save_at=np.r_[0.0, ts])
     tumbler = memdiff.Grid(60 if quick else 240, L=L_TUMBLER)
     tb = np.where(np.abs(tumbler.z) < 0.2, 1.0, 0.0)
     fin = memdiff.solve(kernels.Jeffreys(D, K, BETA), tumbler, tb, time_grid=TimeGrid.graded(1000.0, 300 if quick else 2000, 3.0),

@@ -48,7 +48,8 @@ def test_local_exponent_minimum_of_jeffreys():
     """1 -> minimum -> 1; for beta = 1/9 the minimum is ~0.36 near a t ~ 4 (a = k(1+beta))."""
     D, k, beta = 1.0, 2.0, 1 / 9
     a = k * (1 + beta)
-    exact = minimize_scalar(lambda lt: float(A.local_exponent_jeffreys(np.exp(lt), D=D, k=k, beta=beta)), bounds=(-3, 5), method="bounded", options={"xatol": 1e-10})
+    exact = minimize_scalar(lambda lt: float(A.local_exponent_jeffreys(np.exp(lt), D=D, k=k, beta=beta)), bounds=(-3, 5),
+                            method="bounded", options={"xatol": 1e-10})
     t_star = np.exp(exact.x)
     assert 3.0 < a * t_star < 5.0 and 0.35 < exact.fun < 0.38
     t = np.logspace(-3, 3, 601)

@@ -45,7 +45,8 @@ def test_fig2_published_is_the_printed_solution(figs):
         for i, T in enumerate((0.01, 0.1, 1.0)):
             ref = exact.paper_pulse(d["Z"], T, beta=1 / 9, Da=Da, ell=0.2, n_terms=d["n_terms"], sigma=True)
             np.testing.assert_allclose(d["paper"][Da][i], ref, rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(d["fickian"][2], exact.fickian_pulse(d["Z"], 1.0, beta=1 / 9, ell=0.2, n_terms=d["n_terms"], sigma=True), rtol=1e-13)
+    np.testing.assert_allclose(d["fickian"][2], exact.fickian_pulse(d["Z"], 1.0, beta=1 / 9, ell=0.2, n_terms=d["n_terms"], sigma=True),
+                               rtol=1e-13)
 
 
 def test_fig2_consistent_solver_markers_sit_on_the_exact_curve(figs):

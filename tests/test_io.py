@@ -10,7 +10,7 @@ import pytest
 xr = pytest.importorskip("xarray")
 
 import memdiff  # noqa: E402
-from memdiff import TimeGrid, io, kernels  # noqa: E402
+from memdiff import TimeGrid, kernels  # noqa: E402
 
 CASES = [
     (kernels.Fickian(0.7), "exponential", None),

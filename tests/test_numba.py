@@ -56,7 +56,6 @@ def test_exponential_phi_compiled_matches_numpy():
 
 @pytest.mark.parametrize("graded", [False, True])
 def test_soe_and_graded_l1_loops_match_twins(graded):
-    kern = kernels.PowerLaw(0.9, 0.4)
     t = (memdiff.TimeGrid.graded(0.2, 40, 3.0) if graded else memdiff.TimeGrid.uniform(0.2, 40)).t.copy()
     soe = quadrature.soe_approximation(0.6, float(np.diff(t).min()), 0.2, 1e-9)
     c0 = RNG.random(N)

@@ -33,7 +33,9 @@ def test_solver_benchmark_quick(tmp_path):
     r = _run(ROOT / "experiments" / "bench_solver.py", "--quick", "--repeats", "1", "--out", str(out))
     assert r.returncode == 0, r.stderr
     result = json.loads(out.read_text())
-    assert {row["case"] for row in result["results"]} == {"jeffreys exponential", "power law gl (direct sums)", "power law l1 (direct sums)"}
+    assert {row["case"] for row in result["results"]} == {
+        "jeffreys exponential", "power law gl (direct sums)", "power law l1 (direct sums)"
+    }
     assert all(row["median_s"] > 0 for row in result["results"])
     assert result["machine"]["numba"]
 

@@ -86,7 +86,10 @@ def test_soe_first_order_at_fixed_T_for_band():
     c0 = np.where(np.abs(grid.z) < 0.2, 2.5, 0.0)
     ref = semi_discrete(c0, 50, 1.0, 0.1, ml_mode_factor(0.5, 1.0))
     steps = np.array([50, 100, 200, 400, 800])
-    errs = [np.abs(memdiff.solve(kernels.PowerLaw(1.0, 0.5), grid, c0, t_final=0.1, dt=0.1 / N, scheme="soe", save_at=[0.1]).c[-1] - ref).max() for N in steps]
+    errs = [
+        np.abs(memdiff.solve(kernels.PowerLaw(1.0, 0.5), grid, c0, t_final=0.1, dt=0.1 / N, scheme="soe", save_at=[0.1]).c[-1] - ref).max()
+        for N in steps
+    ]
     assert abs(observed_order(0.1 / steps, errs) - 1.0) < 0.15
 
 

@@ -160,7 +160,11 @@ def test_power_law_pulse_spatial_order(T, N):
 @pytest.mark.parametrize(
     "kernel,factor,richardson",
     [
-        (kernels.Jeffreys(D=1.0, k=20.0, beta=BETA), lambda x, t: exact.two_species_modes(x, t, 1.0, 1.0 / BETA, beta=BETA, Da=0.05)[0], False),
+        (
+            kernels.Jeffreys(D=1.0, k=20.0, beta=BETA),
+            lambda x, t: exact.two_species_modes(x, t, 1.0, 1.0 / BETA, beta=BETA, Da=0.05)[0],
+            False,
+        ),
         (kernels.PowerLaw(D_alpha=1.0, alpha=0.6), lambda x, t: exact.fractional_modes(x, t, alpha=0.6), True),
     ],
     ids=["jeffreys", "power_law"],
@@ -177,7 +181,7 @@ def test_smooth_data_spatial_order_two(kernel, factor, richardson):
     errs = []
     for n in CELLS:
         grid = memdiff.Grid(int(n))
-        run = lambda steps: memdiff.solve(kernel, grid, np.cos(np.pi * grid.z), t_final=T, dt=T / steps, save_at=[T]).c[-1]
+        run = lambda steps, grid=grid: memdiff.solve(kernel, grid, np.cos(np.pi * grid.z), t_final=T, dt=T / steps, save_at=[T]).c[-1]
         c = 2.0 * run(2 * N) - run(N) if richardson else run(N)
         ref = np.cos(np.pi * grid.z) * factor(np.pi**2, T)
         errs.append(np.abs(c - ref).max())

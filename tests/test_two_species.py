@@ -10,7 +10,7 @@ from scipy.linalg import expm
 
 import memdiff
 from memdiff import kernels
-from references import observed_order, semi_discrete
+from references import observed_order
 
 D, K, BETA = 1.0, 20.0, 1.0 / 9.0
 N_CELLS = 40
@@ -26,8 +26,8 @@ def _mol_reference(grid, cd0, cnd0, T, method):
     main = np.full(n, -2.0)
     main[0] = main[-1] = -1.0
     L = sp.diags([np.ones(n - 1), main, np.ones(n - 1)], [-1, 0, 1]) / dz**2
-    I = sp.identity(n)
-    A = sp.bmat([[D * L - K * I, K * BETA * I], [K * I, -K * BETA * I]]).tocsc()
+    eye = sp.identity(n)
+    A = sp.bmat([[D * L - K * eye, K * BETA * eye], [K * eye, -K * BETA * eye]]).tocsc()
     sol = solve_ivp(lambda t, y: A @ y, (0.0, T), np.concatenate([cd0, cnd0]), method=method,
                     jac=A, rtol=1e-11, atol=1e-13, t_eval=[T])
     assert sol.success

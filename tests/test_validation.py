@@ -240,3 +240,31 @@ def test_cli_fuzz_never_shows_a_traceback(argv, tmp_path_factory):
     if code != 0:
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert lines and lines[-1].startswith(("memdiff", "usage:")) and ": error: " in lines[-1], (argv, err)
+
+
+def test_ill_posed_user_kernel_warns_and_physical_ones_do_not():
+    """A memory that takes away more diffusivity than the local part gives (D_loc + ∫K_reg < 0) makes
+    the problem ill-posed; the solver says so. Jeffreys always has D_loc + ∫K_reg = D β/(1+β) > 0."""
+    import warnings
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True, repr=False)
+    class OverDamped(kernels.MemoryKernel):
+        D: float = 1.0
+
+        @property
+        def local_diffusivity(self):
+            return self.D
+
+        def regular(self, t):
+            return -5.0 * self.D * np.exp(-np.asarray(t, dtype=float))
+
+        def exponential_sum(self):
+            return kernels.ExponentialSum(np.array([-5.0 * self.D]), np.array([1.0]))
+
+    with pytest.warns(RuntimeWarning, match=r"long-time diffusivity .* = -4 is negative.*ill-posed"):
+        memdiff.solve(OverDamped(), G, C0, t_final=0.1, dt=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for beta in (1e-4, 1.0, 10.0):
+            memdiff.solve(kernels.Jeffreys(1.0, 1e3, beta), G, C0, t_final=0.1, dt=0.05)

@@ -106,7 +106,7 @@ def pycaputo_comparison(quick: bool) -> dict:
         m = caputo.L1(ds=tuple(CaputoDerivative(ALPHA) for _ in range(n)), control=make_fixed_controller(1.0 / N, tfinal=1.0),
                       source=lambda t, y: A @ y, y0=(c0.copy(),), source_jac=lambda t, y: A)
 
-        def run_pycaputo():
+        def run_pycaputo(m=m):
             last = None
             for ev in evolve(m):
                 if isinstance(ev, StepCompleted):
@@ -118,7 +118,10 @@ def pycaputo_comparison(quick: bool) -> dict:
         row = {"n_steps": N, "pycaputo_s": t_py, "pycaputo_error": err_py, "pycaputo_t_end": float(last.t)}
         for scheme in ("l1", "soe"):
             memdiff.solve(kern, grid, c0, t_final=1.0, dt=1.0 / N, scheme=scheme)  # compile / warm
-            t_md, sol = timed(lambda: memdiff.solve(kern, grid, c0, t_final=1.0, dt=1.0 / N, scheme=scheme, save_at=[1.0]), repeats=3)
+            t_md, sol = timed(
+                lambda N=N, scheme=scheme: memdiff.solve(kern, grid, c0, t_final=1.0, dt=1.0 / N, scheme=scheme, save_at=[1.0]),
+                repeats=3,
+            )
             row[f"memdiff_{scheme}_s"] = t_md
             row[f"memdiff_{scheme}_error"] = float(np.abs(sol.c[-1] - semi_discrete_reference(c0, grid, 1.0)).max())
             row[f"speedup_{scheme}"] = t_py / t_md
@@ -171,10 +174,12 @@ def main(argv=None) -> dict:
     r = res["soe_long"] = soe_long(args.quick)
     print(f"\nSOE alone, N = {r['n_steps']}, M = {r['n_terms']} exponentials")
     print(f"  {r['wall_s']:.2f} s, peak numpy memory {r['peak_numpy_MiB']:.2f} MiB (history state {r['history_state_MiB']:.3f} MiB; "
-          f"a direct history would hold {r['direct_history_would_be_MiB']:.0f} MiB), error vs exact semi-discrete {r['error_vs_semi_discrete']:.2e}")
+          f"a direct history would hold {r['direct_history_would_be_MiB']:.0f} MiB), "
+          f"error vs exact semi-discrete {r['error_vs_semi_discrete']:.2e}")
 
     r = res["throughput"] = throughput(res["soe_long"])
-    print(f"\nSOE inner loop: {r['soe_mode_updates_per_s']:.3e} mode updates/s; bare fused update loop {r['peak_mode_updates_per_s']:.3e}/s; "
+    print(f"\nSOE inner loop: {r['soe_mode_updates_per_s']:.3e} mode updates/s; "
+          f"bare fused update loop {r['peak_mode_updates_per_s']:.3e}/s; "
           f"fraction {r['fraction_of_peak']:.2f}")
 
     r = res["pycaputo"] = {"skipped": "--skip-pycaputo"} if args.skip_pycaputo else pycaputo_comparison(args.quick)
@@ -182,7 +187,8 @@ def main(argv=None) -> dict:
         print(f"\npycaputo comparison skipped: {r['skipped']}")
     else:
         print(f"\nwork-precision vs pycaputo {r['pycaputo_version']} (implicit L1), n_cells = {r['n_cells']}, alpha = 2/3, T = 1")
-        print(f"  {'N':>6s} {'pycaputo s':>11s} {'error':>9s} {'memdiff l1 s':>13s} {'error':>9s} {'soe s':>8s} {'error':>9s} {'l1 x':>7s} {'soe x':>7s}")
+        print(f"  {'N':>6s} {'pycaputo s':>11s} {'error':>9s} {'memdiff l1 s':>13s} {'error':>9s} "
+              f"{'soe s':>8s} {'error':>9s} {'l1 x':>7s} {'soe x':>7s}")
         for row in r["rows"]:
             print(f"  {row['n_steps']:6d} {row['pycaputo_s']:11.3f} {row['pycaputo_error']:9.2e} {row['memdiff_l1_s']:13.4f} "
                   f"{row['memdiff_l1_error']:9.2e} {row['memdiff_soe_s']:8.4f} {row['memdiff_soe_error']:9.2e} "
