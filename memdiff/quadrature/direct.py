@@ -4,6 +4,9 @@ integrable kernel. History cost O(n) per face and step; the numba loop is the re
 from __future__ import annotations
 
 import math
+import os
+import sys
+import warnings
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
@@ -29,6 +32,18 @@ def l1_weights(alpha: float, n: int) -> np.ndarray:
     return (j + 1.0) ** (1.0 - alpha) - j ** (1.0 - alpha)
 
 
+_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _caller_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning point at the first frame outside memdiff
+    (the user's ``solve(...)`` call, however deep the solver's own call chain is)."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR + os.sep):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 class _RiemannLiouvilleRule(ConvolutionRule):
     @classmethod
     def supports(cls, kernel: MemoryKernel) -> bool:
@@ -50,11 +65,31 @@ class GrunwaldLetnikov(_RiemannLiouvilleRule):
 
     name = "gl"
     order = "1"
+    #: below this α, :meth:`plan` warns (RuntimeWarning) and suggests ``l1`` or ``soe``
+    small_alpha = 0.1
 
     @classmethod
     def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int) -> DirectPlan:
+        """Weights for ``n_steps`` steps of size ``dt``.
+
+        Warns (:class:`RuntimeWarning`) for α < :attr:`small_alpha`. GL stays first
+        order there (measured 1.02-1.11 at α = 0.02-0.1, tests/test_extremes.py), but
+        its error constant grows as α → 0 while L1's shrinks (L1 is exact at α = 0):
+        at equal steps GL's error was 6-7× L1's on cos(πz) data and 11-14× on the band
+        at α = 0.03-0.05, 3-4× and 6-8× at α = 0.1, and about 1× or less from α ≈ 0.3 up.
+        """
         rl = kernel.riemann_liouville
         a = rl.alpha
+        if a < cls.small_alpha:
+            warnings.warn(
+                f"scheme 'gl' with alpha={a:g} < {cls.small_alpha:g}: Grünwald-Letnikov stays first "
+                "order, but as alpha -> 0 its error constant grows while L1's vanishes; measured at "
+                "alpha = 0.05, its error is 6-11x that of 'l1' at the same dt, at early and final "
+                "times alike. Use scheme='l1', or 'soe' on a graded "
+                "memdiff.TimeGrid.graded(...), at the same cost or less.",
+                RuntimeWarning,
+                stacklevel=_caller_stacklevel(),
+            )
         scale = rl.D_alpha * dt**a
         omega = gl_weights(1.0 - a, n_steps)
         n = np.arange(n_steps + 1, dtype=float)
