@@ -144,7 +144,8 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
         ann = tau ** (-alpha) / g2a
         off = D_alpha / ann
         k = np.arange(1, m)
-        a = ((t[m] - t[k - 1]) ** b - (t[m] - t[k]) ** b) / (g2a * (t[k] - t[k - 1])) / ann
+        u, h = t[m] - t[k], t[k] - t[k - 1]
+        a = u**b * np.expm1(b * np.log1p(h / u)) / (g2a * h) / ann  # no cancellation for h << u
         h = a @ Fh[1:m]
         rhs = c + _divergence(-h) / dz
         if source.shape[0]:

@@ -322,7 +322,8 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
     """Steps n0+1 .. n1 of the L1 scheme on arbitrary step times ``t``, in flux form:
 
     ``a_nn F^n + sum_{k<n} a_nk F^k = D_alpha g^n``, ``delta^n = div F^n + S^n``, with
-    ``a_nk = [(t_n - t_{k-1})^{1-alpha} - (t_n - t_k)^{1-alpha}] / (Gamma(2-alpha) tau_k)``.
+    ``a_nk = [(t_n - t_{k-1})^{1-alpha} - (t_n - t_k)^{1-alpha}] / (Gamma(2-alpha) tau_k)``, formed as
+    ``u^{1-alpha} expm1((1-alpha) log1p(tau_k/u)) / (Gamma(2-alpha) tau_k)``, u = t_n - t_k.
     ``Fh`` (N+1, n-1) keeps every face flux (row k = F^k). O(n) per face and step.
     """
     n = c.size
@@ -338,7 +339,10 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
         for f in range(n - 1):
             hist[f] = 0.0
         for k in range(1, m_):
-            a = ((tn - t[k - 1]) ** b - (tn - t[k]) ** b) / (g2a * (t[k] - t[k - 1])) / ann
+            # ((u + h)^b - u^b) / h without cancellation when h << u (strongly graded grids)
+            u = tn - t[k]
+            h = t[k] - t[k - 1]
+            a = u**b * math.expm1(b * math.log1p(h / u)) / (g2a * h) / ann
             for f in range(n - 1):
                 hist[f] += a * Fh[k, f]
         total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, Fh[m_])
