@@ -126,10 +126,47 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     return _build(alpha, dt, t_final, tol)
 
 
+#: at most this many trapezoid nodes are kept in the slow tail s·t_final < _SLOW before compression
+_TAIL_NODES = 64
+_SLOW = 1e-2
+
+
+def _thin_slow_tail(s: np.ndarray, w: np.ndarray, t_final: float):
+    """Coarsen the trapezoid rule where s·t_final < 1e-2.
+
+    There e^{-st} is a slowly varying function of t on the whole window. Those columns are
+    nearly collinear, and for a near 1 there are thousands of them (the lower tail decays only
+    like e^{(1-a)x}): they made the pivoted QR cost O(n_nodes²) and 10-150 s. A rule with
+    ``stride`` times the step, and weights times ``stride``, integrates the same smooth tail.
+    The compression then refits every weight, and the result is checked against tol as before.
+    """
+    tail = np.flatnonzero(s * t_final < _SLOW)
+    if tail.size <= _TAIL_NODES:
+        return s, w
+    stride = math.ceil(tail.size / _TAIL_NODES)
+    keep = np.ones(s.size, dtype=bool)
+    # keep every stride-th node counted from the top of the tail, so the tail joins the rest on the grid
+    offset = (tail.size - 1) % stride
+    keep[tail[(np.arange(tail.size) - offset) % stride != 0]] = False
+    w = w * np.where(keep & (s * t_final < _SLOW), float(stride), 1.0)
+    return s[keep], w[keep]
+
+
 @lru_cache(maxsize=64)
 def _build(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximation:
     """Build the SOE (cached); see :func:`soe_approximation`."""
     s, w = _trapezoid_sum(alpha, dt, t_final, 0.1 * tol)
+    thin = _compress(alpha, dt, t_final, tol, *_thin_slow_tail(s, w, t_final))
+    if thin is not None:
+        return thin
+    full = _compress(alpha, dt, t_final, tol, s, w)  # the thinned tail was not enough: the full rule
+    if full is None:
+        raise ValueError(f"tol = {tol:g} cannot be met; use tol >= 1e-14")
+    return full
+
+
+def _compress(alpha, dt, t_final, tol, s, w) -> SOEApproximation | None:
+    """Pivoted-QR compression of the sum (s, w) to the fewest terms meeting tol, or None."""
     t = _log_grid(dt, t_final, _FIT_POINTS)
     t_check = _log_grid(dt, t_final, _CHECK_POINTS)
     k = t ** (alpha - 1.0) / math.gamma(alpha)
@@ -159,7 +196,7 @@ def _build(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximat
         best = (s, w, err)
     rates, weights, err = best
     if err > tol:
-        raise ValueError(f"tol = {tol:g} cannot be met (best {err:.2e}); use tol >= 1e-14")
+        return None
     return SOEApproximation(rates, weights, alpha, dt, t_final, tol, float(err))
 
 
