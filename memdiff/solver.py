@@ -247,7 +247,8 @@ def _warn_if_ill_posed(kernel) -> None:
     else:
         total = float(np.sum(es.weights / es.rates))
     d_long = kernel.local_diffusivity + total
-    if d_long < 0:
+    scale = abs(kernel.local_diffusivity) + (float(np.sum(np.abs(es.weights / es.rates))) if np.isfinite(total) else 0.0)
+    if d_long < -1e-12 * scale:  # beyond rounding: Jeffreys with beta -> 0 gives D beta/(1+beta) - eps
         warnings.warn(f"kernel {kernel!r}: its long-time diffusivity D_loc + integral of K_reg = {d_long:.4g} is "
                       "negative, so the problem is ill-posed (anti-diffusion: fine-scale modes grow); "
                       "the solution will not converge as the grid is refined", RuntimeWarning, stacklevel=4)

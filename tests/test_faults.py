@@ -119,8 +119,10 @@ def test_cli_ctrl_c_writes_a_checkpoint_and_resumes(tmp_path):
     ckpt, out, ref = tmp_path / "c.ckpt", tmp_path / "a.nc", tmp_path / "b.nc"
     cmd = [sys.executable, "-m", "memdiff", "solve", "--kernel", "jeffreys", "--param", "D=1", "--param", "k=20",
            "--param", "beta=0.111", "--n-cells", "100", "--t-final", "1", "--dt", "1e-6", "--n-saves", "5"]
+    # a test runner's worker may ignore SIGINT, and children inherit that: give the child the default
     p = subprocess.Popen([*cmd, "--out", str(out), "--checkpoint", str(ckpt), "--checkpoint-every", "0.2"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while not ckpt.exists() and p.poll() is None and time.time() < deadline:
         time.sleep(0.02)  # the first checkpoint (0.2 s of stepping) shows the solve is running

@@ -266,5 +266,5 @@ def test_ill_posed_user_kernel_warns_and_physical_ones_do_not():
         memdiff.solve(OverDamped(), G, C0, t_final=0.1, dt=0.05)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        for beta in (1e-4, 1.0, 10.0):
+        for beta in (1e-62, 1e-4, 1.0, 10.0):  # D beta/(1+beta) - D rounds to -1e-16 at beta = 1e-62: no warning
             memdiff.solve(kernels.Jeffreys(1.0, 1e3, beta), G, C0, t_final=0.1, dt=0.05)
