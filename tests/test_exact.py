@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from numpy.polynomial.legendre import leggauss
 
 from memdiff import exact
-from references import heat_band_images, paper_an_mp, two_species_expm_mp
+from checks import assert_two_species_modes_match_mp
+from references import heat_band_images, paper_an_mp
 
 BETA_1_9 = 1.0 / 9.0
 
@@ -76,19 +77,8 @@ MP_GRID = list(
 @pytest.mark.parametrize("beta,Da,T", MP_GRID)
 def test_two_species_modes_match_mpmath_expm_extremes(beta, Da, T):
     """Equilibrium and non-equilibrium starts, modes up to n = 1e5, Da down to 1e-8."""
-    for n in (1, 7, 100, 10_000, 100_000):
-        x = (n * np.pi) ** 2
-        for a0, b0 in ((beta / (1 + beta), 1 / (1 + beta)), (1.0, 0.0), (0.0, 1.0), (0.3, -0.7)):
-            a, b = exact.two_species_modes(x, T, a0, b0, beta=beta, Da=Da)
-            ra, rb = two_species_expm_mp(x, T, a0, b0, beta, Da)
-            for got, r in ((a, ra), (b, rb)):
-                assert np.isfinite(got)
-                if abs(r) > 1e-280:
-                    # relative to the mode's initial size: an entry that decayed to
-                    # 1e-200 of it is compared relative to itself, not to a0
-                    assert _rel_err(got, r) <= 1e-12, (n, a0, b0, got, r)
-                else:
-                    assert abs(got) < 1e-250
+    assert_two_species_modes_match_mp(beta, Da, T, (1, 7, 100, 10_000, 100_000),
+                                      ((beta / (1 + beta), 1 / (1 + beta)), (1.0, 0.0), (0.0, 1.0), (0.3, -0.7)))
 
 
 def test_two_species_pulse_is_the_expm_series():

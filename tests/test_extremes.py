@@ -17,6 +17,7 @@ import pytest
 
 import memdiff
 from memdiff import TimeGrid, exact, kernels, mittag_leffler
+from checks import assert_two_species_modes_match_mp
 from references import (
     heat_band_images,
     memory_mode_factor,
@@ -57,18 +58,8 @@ def test_two_species_modes_in_the_corners(beta, Da, T):
     """Da up to 10 and T up to 1e3 (tests/test_exact.py covers Da <= 1, T <= 10), modes up
     to n = 1e5, equilibrium and out-of-equilibrium starts, against 60-digit mpmath expm.
     Measured: worst relative error 7.5e-14 over all corners."""
-    for n in (1, 100, 100_000):
-        x = (n * np.pi) ** 2
-        for a0, b0 in ((beta / (1 + beta), 1 / (1 + beta)), (0.3, -0.7)):
-            with strict():
-                a, b = exact.two_species_modes(x, T, a0, b0, beta=beta, Da=Da)
-            ra, rb = two_species_expm_mp(x, T, a0, b0, beta, Da)
-            for got, ref in ((a, ra), (b, rb)):
-                assert np.isfinite(got)
-                if abs(ref) > 1e-280:
-                    assert _rel(got, ref) <= 1e-12, (n, a0, b0, got, ref)
-                else:
-                    assert abs(got) < 1e-250
+    assert_two_species_modes_match_mp(beta, Da, T, (1, 100, 100_000),
+                                      ((beta / (1 + beta), 1 / (1 + beta)), (0.3, -0.7)), guard=strict)
 
 
 @pytest.mark.parametrize("Da", [1e-8, 1.0, 3.0, 10.0])
