@@ -21,10 +21,24 @@ GRID = memdiff.Grid(40)
 C0 = np.where(np.abs(GRID.z) < 0.25, 2.0, 0.0)
 JEFF = kernels.Jeffreys(1.0, 20.0, 1 / 9)
 
-needs_default_sigint = pytest.mark.skipif(
-    signal.getsignal(signal.SIGINT) is not signal.default_int_handler,
-    reason="SIGINT is handled by the host (the solver then leaves Ctrl-C alone)",
-)
+@pytest.fixture
+def default_sigint():
+    """Python's own SIGINT handler for the test: a test runner's worker may ignore SIGINT or handle
+    it itself, and the solver then leaves Ctrl-C alone (tested below)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_a_host_that_handles_sigint_keeps_it(monkeypatch):
+    """When SIGINT is not Python's default (a notebook kernel, a runner ignoring it), solve does not
+    take it over: no guard is installed and the handler is untouched."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        memdiff.solve(JEFF, GRID, C0, t_final=0.1, dt=1e-3)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def blow_up_after(t_bad):
@@ -76,7 +90,7 @@ def _interrupt_when(predicate):
     return source
 
 
-@needs_default_sigint
+@pytest.mark.usefixtures("default_sigint")
 def test_ctrl_c_stops_cleanly_with_the_partial_solution():
     with pytest.raises(memdiff.SolveInterrupted) as info:
         memdiff.solve(JEFF, GRID, C0, t_final=1.0, dt=1e-3, source=_interrupt_when(lambda t: t > 0.3),
@@ -91,7 +105,7 @@ def test_ctrl_c_stops_cleanly_with_the_partial_solution():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
-@needs_default_sigint
+@pytest.mark.usefixtures("default_sigint")
 def test_ctrl_c_writes_a_final_checkpoint_that_resumes_bit_for_bit(tmp_path, monkeypatch):
     path = tmp_path / "run.ckpt"
     original = _checkpoint.Writer.maybe_write
