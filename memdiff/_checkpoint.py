@@ -11,8 +11,6 @@ bit for bit.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 import zipfile
 from pathlib import Path
@@ -20,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _validate
+from ._files import atomic_write
 
 FORMAT = "memdiff-checkpoint-1"
 DEFAULT_SECONDS = 60.0
@@ -77,29 +76,15 @@ class Writer:
             wall=np.array(wall),
             config=np.array(json.dumps(self.config)),
         )
-        folder = self.path.parent if str(self.path.parent) else Path(".")
-        tmp = None
-        try:
-            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=folder)
-            with os.fdopen(fd, "wb") as f:
+
+        def write(tmp):
+            with open(tmp, "wb") as f:
                 np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self.path)
-        except OSError as exc:
-            _discard(tmp)
-            raise OSError(exc.errno, f"checkpoint: could not write {str(self.path)!r} ({exc.strerror or exc}); "
-                                     "the previous checkpoint, if any, is unchanged") from exc
-        except BaseException:
-            _discard(tmp)
-            raise
+
+        atomic_write(self.path, write, what="checkpoint", previous="previous checkpoint")
         self._last = time.perf_counter()
         self.n_written += 1
 
-
-def _discard(tmp):
-    if tmp is not None and os.path.exists(tmp):
-        os.unlink(tmp)
 
 
 def read(path) -> dict:

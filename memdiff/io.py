@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ._files import atomic_write
 from ._version import __version__
 from .grid import Grid
 from .solution import Solution
@@ -85,27 +84,10 @@ def save(sol: Solution, path) -> Path:
     if not folder.is_dir():
         raise ValueError(f"path: the folder {str(folder)!r} does not exist")
     ds = to_xarray(sol)
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-        os.close(fd)
-        ds.to_netcdf(tmp, engine=_ENGINE, format="NETCDF3_64BIT")
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        _discard(tmp)
-        raise OSError(exc.errno, f"path: could not write {str(path)!r} ({exc.strerror or exc}); "
-                                 "the previous file, if any, is unchanged") from exc
-    except BaseException:
-        _discard(tmp)
-        raise
+    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine=_ENGINE, format="NETCDF3_64BIT"),
+                 what="path", previous="previous file")
     return path
 
-
-def _discard(tmp):
-    if tmp is not None and os.path.exists(tmp):
-        os.unlink(tmp)
 
 
 def load(path) -> Solution:
