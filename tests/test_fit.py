@@ -305,3 +305,28 @@ def test_fit_msd_of_particle_data_covers_with_the_sample_covariance():
             for n, v in truth.items():
                 hits[n] += abs(r.params[n] - v) <= 1.96 * r.stderr[n]
         assert min(hits.values()) >= 34, (model, hits)
+
+
+def test_a_parameter_the_data_cannot_see_gets_an_infinite_stderr():
+    """A kernel parameter that leaves the MSD unchanged is not determined: its standard error is
+    inf, not the 0 a truncated pseudo-inverse would report."""
+
+    @dataclass(frozen=True, repr=False)
+    class Blind(kernels.MemoryKernel):
+        D: float
+        unused: float
+        parameter_bounds = {"D": (0.0, math.inf), "unused": (0.0, math.inf)}
+
+        @property
+        def local_diffusivity(self):
+            return self.D
+
+        def regular(self, t):
+            return 0.0 * np.asarray(t, dtype=float)
+
+        def exponential_sum(self):
+            return kernels.ExponentialSum(np.zeros(0), np.zeros(0))
+
+    r = fit_msd(T, 2 * 0.7 * T * (1 + 0.01 * np.sin(T)), model=Blind, p0={"D": 1.0, "unused": 3.0})
+    assert r.params["D"] == pytest.approx(0.7, rel=1e-2) and math.isfinite(r.stderr["D"])
+    assert r.stderr["unused"] == math.inf

@@ -124,8 +124,11 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
     p = len(free)
     jac = best.jac
     _, sv, vt = np.linalg.svd(jac, full_matrices=False)
-    keep = sv > sv[0] * 1e-12 * max(jac.shape) if sv.size else sv
+    keep = sv > sv[0] * 1e-12 * max(jac.shape)
     cov_u = (vt[keep].T / sv[keep] ** 2) @ vt[keep]
+    # a direction the data do not constrain at all: infinite variance for the parameters in it
+    lost = np.any(np.abs(vt[~keep]) > 1e-8, axis=0)
+    cov_u[lost, :] = cov_u[:, lost] = np.inf
     if white.known:
         sigma_hat = None
         loglike = -0.5 * chi2 - 0.5 * (n * math.log(2.0 * math.pi) + white.logdet)

@@ -38,7 +38,7 @@ def resolve(model, p0=None) -> Model:
     instance = None
     if isinstance(model, MemoryKernel):
         instance, cls = model, type(model)
-        name = kernels.name_of(model) if type(model).name else type(model).__name__
+        name = cls.name or cls.__name__
     elif isinstance(model, type) and issubclass(model, MemoryKernel):
         cls, name = model, model.name or model.__name__
     elif isinstance(model, str):
