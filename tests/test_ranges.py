@@ -179,6 +179,35 @@ def test_two_species_pulse_at_the_ends(beta, Da):
         np.testing.assert_allclose(sol.cnd[i], cnd, rtol=0, atol=1e-13 / (1 + beta))
 
 
+def test_pulse_band_width_terms_and_times_at_their_ends():
+    """ell in (0, 1], n_terms in [1, 1e6], T in [0, 1e300]: ell = 1e-300 is the point source (every
+    band coefficient 1), ell = 1 the uniform field (c_d = beta/(1+beta)/2 at every T), T = 1e300 the
+    equilibrium mean, and 1e6 terms stay finite with unit total mass (trapezoid on 11 nodes is exact
+    for these modes, see test_extremes.py); n_terms = 1e6 + 1 is refused."""
+    beta, Da = 0.11, 0.05
+    Z = np.linspace(-1.0, 1.0, 11)
+    with strict():
+        point = exact.two_species_pulse(Z, [1e-3, 0.1], beta=beta, Da=Da, ell=TINY, n_terms=300)
+        uniform = exact.two_species_pulse(Z, [0.0, 1e-3, 1e300], beta=beta, Da=Da, ell=1.0, n_terms=300)
+        late = exact.two_species_pulse(Z, [1e300], beta=beta, Da=Da, ell=0.2, n_terms=300)
+        many = exact.two_species_pulse(Z, [0.0, 1e-3], beta=beta, Da=Da, ell=0.2, n_terms=10**6)
+    n = np.arange(301.0)
+    a, b = exact.two_species_modes((np.pi * n) ** 2, np.array([[1e-3], [0.1]]), beta / (1 + beta), 1 / (1 + beta),
+                                   beta=beta, Da=Da)
+    w = np.cos(np.pi * np.outer(n, Z)) * np.where(n == 0, 0.5, 1.0)[:, None]
+    np.testing.assert_allclose(point.cd, a @ w, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(point.cnd, b @ w, rtol=0, atol=1e-13)
+    # At T <= 1e-3 the 300 band coefficients sin(n pi)/(n pi) each carry the rounding of sin(n pi); at
+    # the walls cos(n pi Z) = (-1)^n puts them in phase: 2.5e-14 relative there (measured), 1e-16 inside.
+    np.testing.assert_allclose(uniform.cd, beta / (1 + beta) / 2, rtol=300 * 2e-16)
+    np.testing.assert_allclose(uniform.cnd, 1 / (1 + beta) / 2, rtol=300 * 2e-16)
+    np.testing.assert_allclose(late.total, 0.5, rtol=1e-14)
+    mass = (many.total[..., 1:] + many.total[..., :-1]).sum(axis=-1) * 0.5 * (Z[1] - Z[0])
+    assert np.all(np.isfinite(many.cd)) and np.all(np.abs(mass - 1.0) < 1e-9), mass
+    with pytest.raises(ValueError, match=r"^n_terms must be an integer in \[1, 1000000\], got 1000001"):
+        exact.two_species_pulse(Z, 0.1, beta=beta, Da=Da, ell=0.2, n_terms=10**6 + 1)
+
+
 @pytest.mark.parametrize("beta", [TINY, 0.11, HUGE])
 @pytest.mark.parametrize("Da", [TINY, 0.05, 1.0, 1e6])
 def test_paper_modes_at_the_ends(beta, Da):
