@@ -329,16 +329,24 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
             cp[:] = cpf
             inv[:] = invf
             last_tau = tau
+        # m outer, faces inner: U is (M, n-1) in C order, so both sweeps run along memory. Each
+        # face still sums its nodes in the order m = 0, 1, ..., so the result is the same to the bit.
         for i in range(n - 1):
-            acc = 0.0
-            for m in range(M):
-                acc += weights[m] * decay[m] * U[m, i]
-            hist[i] = scale * acc
+            hist[i] = 0.0
+        for m in range(M):
+            wd = weights[m] * decay[m]
+            Um = U[m]
+            for i in range(n - 1):
+                hist[i] += wd * Um[i]
+        for i in range(n - 1):
+            hist[i] *= scale
         total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux)
-        for i in range(n - 1):
-            F = flux[i]
-            for m in range(M):
-                U[m, i] = decay[m] * U[m, i] + gain[m] * F
+        for m in range(M):
+            dm = decay[m]
+            gm = gain[m]
+            Um = U[m]
+            for i in range(n - 1):
+                Um[i] = dm * Um[i] + gm * flux[i]
         if not np.isfinite(total):
             return step + 1
     return OK
