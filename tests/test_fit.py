@@ -42,14 +42,16 @@ def test_noise_free_recovery_from_default_starts(model, scale):
 @pytest.mark.parametrize("model", list(TRUTH))
 def test_standard_errors_cover_at_the_stated_rate(model):
     """2% multiplicative noise, sigma given: |theta_hat - theta| <= 1.96 stderr in 95% of 200 seeds
-    (binomial 3-sigma band 90.4 .. 99.6%), for every parameter."""
+    (binomial 3-sigma band 90.4 .. 99.6%), for every parameter. Each fit starts at the truth (one
+    start instead of seven): coverage is a property of the optimum and its curvature, and the
+    multi-start search is tested by the recovery tests above."""
     rng = np.random.default_rng(11)
     truth = TRUTH[model]
     y = closed_form(model, T, truth)
     hits = {n: 0 for n in truth}
     R = 200
     for _ in range(R):
-        r = fit_msd(T, y * np.exp(0.02 * rng.standard_normal(T.size)), model=model, sigma=0.02 * y)
+        r = fit_msd(T, y * np.exp(0.02 * rng.standard_normal(T.size)), model=model, sigma=0.02 * y, p0=truth)
         for n, v in truth.items():
             hits[n] += abs(r.params[n] - v) <= 1.96 * r.stderr[n]
     for n in truth:
@@ -62,7 +64,7 @@ def test_estimated_noise_level_and_coverage_without_sigma():
     y = closed_form("jeffreys", T, truth)
     hits, levels = 0, []
     for _ in range(200):
-        r = fit_msd(T, y * np.exp(0.03 * rng.standard_normal(T.size)), model="jeffreys")
+        r = fit_msd(T, y * np.exp(0.03 * rng.standard_normal(T.size)), model="jeffreys", p0=truth)  # as above
         hits += abs(r.params["k"] - truth["k"]) <= 1.96 * r.stderr["k"]
         levels.append(r.sigma_hat)
     # with 27 residual degrees of freedom the t-quantile is 2.05, so 1.96 covers ~94%
