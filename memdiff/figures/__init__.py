@@ -38,7 +38,8 @@ def render(out, *, fmt: str = "png", quick: bool = False, names: Sequence[str] =
         Output directory (created if missing).
     fmt : {"png", "pdf"}
     quick : bool
-        Reduced resolution (seconds instead of about 15 s).
+        Fewer terms, points and steps: the data take about 2 s instead of 7 s; drawing
+        (3-4 s per figure on two cores) is the same.
     names : sequence of str
         Which figures, from :data:`FIGURES` or ``"exact_comparison"``; default all of :data:`FIGURES`.
     report : callable, optional
