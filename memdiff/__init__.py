@@ -21,8 +21,8 @@ from ._version import __version__
 #: public name -> the submodule that defines it
 _NAMES = {
     "Grid": "grid",
-    "NonFiniteStateError": "_stepping",
-    "SolveInterrupted": "_stepping",
+    "NonFiniteStateError": "errors",
+    "SolveInterrupted": "errors",
     "SolveSpec": "sweep",
     "Solution": "solution",
     "TimeGrid": "timegrid",
@@ -30,12 +30,12 @@ _NAMES = {
     "TwoSpeciesSolution": "solution",
     "load": "io",
     "mittag_leffler": "exact",
-    "resume": "_checkpoint",
+    "resume": "solver",
     "solve": "solver",
     "solve_two_species": "two_species",
     "sweep": "sweep",
 }
-_SUBPACKAGES = ("analysis", "exact", "fit", "kernels", "particles", "quadrature")
+_SUBPACKAGES = ("analysis", "exact", "fit", "kernels", "particles", "quadrature", "schemes")
 
 __all__ = [
     "Grid",
@@ -56,6 +56,7 @@ __all__ = [
     "particles",
     "quadrature",
     "resume",
+    "schemes",
     "solve",
     "solve_two_species",
     "sweep",

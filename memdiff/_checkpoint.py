@@ -1,9 +1,9 @@
 """Checkpoint and resume: the full solver state in one file, written atomically.
 
-A checkpoint holds the fields and the whole history (exponential modes, SOE modes or
-the direct history of gradients/fluxes), the snapshots saved so far, the step reached,
+A checkpoint holds the fields and the whole history (the scheme's state, as
+:meth:`memdiff.schemes.Scheme.dump_state` gives it), the snapshots saved so far, the step reached,
 and what is needed to rebuild the run (kernel from the registry, grid, step times,
-scheme, tolerance). :func:`resume` continues it; the loops are deterministic and
+scheme, tolerance). :func:`memdiff.resume` continues it; the loops are deterministic and
 chunking never changes their arithmetic, so the result equals an uninterrupted run's
 bit for bit.
 
@@ -60,8 +60,8 @@ class Destination(os.PathLike):
 
 
 class Writer:
-    """Writes ``run``'s state to ``path`` (a path or a :class:`Destination`) every ``every``
-    steps (int) or seconds (float)."""
+    """Writes the state of ``run`` (a :class:`memdiff.schemes.Scheme`) to ``path`` (a path or a
+    :class:`Destination`) every ``every`` steps (int) or seconds (float)."""
 
     def __init__(self, path, every, run, saves):
         from .kernels import name_of
@@ -84,11 +84,11 @@ class Writer:
             "format": FORMAT,
             "kernel": name_of(run.kernel),
             "kernel_params": {k: float(v) for k, v in run.kernel.params.items()},
-            "scheme": run.rule.name,
-            "tol": run.tol,
+            "scheme": run.name,
+            "tol": run.settings.get("tol"),
             "n_cells": run.grid.n_cells,
             "L": run.grid.L,
-            "grading": run.tg.grading,
+            "grading": run.time_grid.grading,
             "every_steps": self.every_steps,
             "every_seconds": self.every_seconds,
             **extra,
@@ -100,15 +100,15 @@ class Writer:
         due = (self.every_steps is not None and n % self.every_steps == 0) or (
             self.every_seconds is not None and time.perf_counter() - self._last >= self.every_seconds
         )
-        if due and n < self.run.tg.n_steps:
+        if due and n < self.run.time_grid.n_steps:
             self.write(n, snapshots, wall)
 
     def write(self, n, snapshots, wall):
-        arrays = {f"state_{k}": v for k, v in self.run.state.items()}
+        arrays = {f"state_{k}": v for k, v in self.run.dump_state().items()}
         n_cells = self.run.grid.n_cells
         arrays.update(
             snapshots=np.array(snapshots) if snapshots else np.zeros((0, n_cells)),
-            t=self.run.tg.t,
+            t=self.run.time_grid.t,
             saves=np.asarray(self.saves),
             n=np.array(n),
             wall=np.array(wall),
@@ -196,7 +196,7 @@ def _check_config(f: Fields, cfg: dict, archive: Archive) -> dict:
     """The config with its kernel and grid (``"_kernel"``, ``"_grid"``) built: names registered,
     parameters accepted, the scheme supported for the kernel, every number in its range, and
     ``n_cells`` the length of the saved field (read from its header) before a grid is allocated."""
-    from . import kernels, quadrature
+    from . import kernels, schemes
 
     for key in cfg:
         if key not in CONFIG_ENTRIES + EXTRA_ENTRIES:
@@ -215,9 +215,9 @@ def _check_config(f: Fields, cfg: dict, archive: Archive) -> dict:
         kernel = kernels.get(name, **params)
     except (TypeError, ValueError, ArithmeticError) as exc:
         raise f.error("config.kernel_params", f"parameters that kernel {name!r} accepts", f"{quote(params)} ({exc})") from None
-    scheme = f.text("config.scheme", cfg["scheme"], quadrature.available())
-    if scheme not in quadrature.available(kernel):
-        f.fail("config.scheme", f"a scheme for kernel {name!r} ({', '.join(quadrature.available(kernel))})", scheme)
+    scheme = f.text("config.scheme", cfg["scheme"], schemes.available())
+    if scheme not in schemes.available(kernel):
+        f.fail("config.scheme", f"a scheme for kernel {name!r} ({', '.join(schemes.available(kernel))})", scheme)
     if cfg["tol"] is not None:
         if scheme != "soe":
             f.fail("config.tol", f"null for scheme {scheme!r} (a tolerance is the soe scheme's)", cfg["tol"])
@@ -245,28 +245,30 @@ def _check_config(f: Fields, cfg: dict, archive: Archive) -> dict:
 
 
 def _state_shapes(f: Fields, cfg: dict, tg: TimeGrid) -> dict:
-    """The shape of every state array of the run the config and the time grid describe, as
-    ``solver._prepare`` allocates them (``c``, then the scheme's history)."""
-    from . import quadrature
+    """The shape of every state array of the run the config and the time grid describe, as the
+    scheme allocates them (:meth:`memdiff.schemes.Scheme.state_shapes`)."""
+    from . import schemes
 
     kernel, scheme = cfg["_kernel"], cfg["scheme"]
-    n, faces, rows = cfg["n_cells"], cfg["n_cells"] - 1, tg.n_steps + 1
-    if scheme in ("gl", "product") and not tg.is_uniform:
+    cls = schemes.get(scheme)
+    if not tg.is_uniform and not cls.graded:
         raise f.error("t", f"uniform step times for scheme {scheme!r}", "non-uniform steps")
-    if scheme == "exponential":
-        return {"c": (n,), "g_prev": (faces,), "H": (kernel.exponential_sum().weights.size, faces), "delta": (n,)}
-    if scheme == "soe":
-        return {"c": (n,), "g_prev": (faces,), "U": (_soe_terms(f, cfg, tg, quadrature), faces)}
-    if scheme == "l1" and not tg.is_uniform:
-        return {"c": (n,), "g_prev": (faces,), "Fh": (rows, faces)}
-    return {"c": (n,), "G": (rows, faces), "delta": (n,)}
+    options = {}
+    if "tol" in cls.options:
+        tol = cls.default_tol if cfg["tol"] is None else cfg["tol"]
+        _check_soe_size(f, cfg, tg, tol)
+        options["tol"] = tol
+    try:
+        return cls.state_shapes(kernel, cfg["n_cells"], tg, **options)
+    except (ValueError, ArithmeticError) as exc:
+        if options:
+            raise f.error("config.tol", "a tolerance the sum of exponentials can meet", f"{options['tol']!r} ({exc})") from None
+        raise f.error("config.scheme", "a scheme whose state a checkpoint can restore", f"{scheme!r} ({exc})") from None
 
 
-def _soe_terms(f: Fields, cfg: dict, tg: TimeGrid, quadrature) -> int:
-    """The number of exponentials of the run's SOE history, built here (and cached for the run)
-    once its size is known to be reasonable."""
+def _check_soe_size(f: Fields, cfg: dict, tg: TimeGrid, tol: float) -> None:
+    """Refuse a sum of exponentials that would take minutes or gigabytes to rebuild."""
     alpha = cfg["_kernel"].riemann_liouville.alpha
-    tol = quadrature.SumOfExponentialsL1.default_tol if cfg["tol"] is None else cfg["tol"]
     dt = float(tg.steps.min())
     if tg.n_steps >= 2:
         if tg.t_final / dt > SOE_MAX_RANGE:
@@ -281,11 +283,6 @@ def _soe_terms(f: Fields, cfg: dict, tg: TimeGrid, quadrature) -> int:
         if nodes > SOE_MAX_NODES:
             raise f.error("config.kernel_params", f"an alpha whose sum of exponentials starts from at most {SOE_MAX_NODES:.0e} "
                           f"nodes (scheme 'soe', tol = {tol:g})", f"alpha = {alpha!r}: {nodes:.3g} nodes")
-    try:
-        plan = quadrature.SumOfExponentialsL1.plan(cfg["_kernel"], dt, tg.n_steps, tol=tol, t_final=tg.t_final)
-    except (ValueError, ArithmeticError) as exc:
-        raise f.error("config.tol", "a tolerance the sum of exponentials can meet", f"{tol!r} ({exc})") from None
-    return plan.soe.n_terms
 
 
 def read_config(path) -> dict:
@@ -305,7 +302,7 @@ def read(path) -> Saved:
 
 
 def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
-    from ._stepping import MAX_STEPS  # not at the top: reading a config needs no numba
+    from .integrator import MAX_STEPS  # not at the top: reading a config needs no numba
 
     t = f.step_times("t", archive.read("t", np.float64, 1), max_steps=MAX_STEPS)
     tg = TimeGrid(t, grading=float(cfg["grading"]))
@@ -337,41 +334,3 @@ def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
     wall = f.real("wall", archive.read("wall", np.float64, 0), lo=0.0)
     config = {k: v for k, v in cfg.items() if not k.startswith("_")}
     return Saved(config, cfg["_kernel"], cfg["_grid"], tg, state, snaps, saves.astype(np.int64), n, wall)
-
-
-def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False):
-    """Continue the run saved in the checkpoint ``path``; returns its :class:`~memdiff.Solution`.
-
-    By default the resumed run goes on writing checkpoints to the same file at the same
-    interval, keeping the checkpoint's extra entries (see :class:`Destination`);
-    ``checkpoint`` and ``checkpoint_every`` override that. Every field of the file is
-    checked first (:func:`read`): a file that does not describe a consistent run is a
-    ``ValueError`` naming the field, never a crash.
-    """
-    from .solver import _execute, _prepare
-
-    saved = read(path)
-    cfg = saved.config
-
-    def rebuild():
-        try:
-            run = _prepare(saved.kernel, saved.grid, saved.state["c"].copy(), saved.time_grid, cfg["scheme"], cfg["tol"], None)
-        except (ValueError, TypeError, ArithmeticError) as exc:
-            raise ValueError(f"{str(path)!r}: the run of checkpoint fields config.kernel, config.kernel_params, config.scheme "
-                             f"and t cannot be rebuilt ({' '.join(str(exc).split())})") from None
-        for name, arr in run.state.items():
-            if name not in saved.state or saved.state[name].shape != arr.shape:  # read() derived the same shapes
-                raise ValueError(f"{str(path)!r}: the saved state {name!r} does not fit the rebuilt run")
-            np.copyto(arr, saved.state[name])
-        # at step 0 the loop saves the initial state itself
-        snapshots = [row.copy() for row in saved.snapshots] if saved.n > 0 else []
-        return run, snapshots, saved.n
-
-    run, snapshots, n_start = rebuild()
-    every = checkpoint_every
-    if every is None:
-        every = cfg["every_steps"] if cfg["every_steps"] is not None else cfg["every_seconds"]
-    if checkpoint is None:
-        checkpoint = Destination(path, **{k: cfg[k] for k in EXTRA_ENTRIES if k in cfg})
-    writer = Writer(checkpoint, every, run, saved.saves)
-    return _execute(run, saved.saves, snapshots, n_start, saved.wall, progress, writer, rebuild)

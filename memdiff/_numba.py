@@ -89,12 +89,9 @@ def _increment(c, delta):
 PHI_LARGE_U = 700.0
 
 
-@njit(cache=True)
-def exponential_phi(u):
-    """``(phi0, phi1) / dt`` of one exponential, u = a dt (see quadrature.exponential_phi).
-
-    Finite for every u >= 0, inf included: beyond :data:`PHI_LARGE_U` the exact
-    ``((1 - 1/u)/u, 1/u²)`` (u² is never formed, so it cannot overflow)."""
+@njit(cache=True, inline="always")
+def _phi_scaled(u):
+    """``(phi0, phi1) / dt`` of one exponential, u = a dt, for u <= :data:`PHI_LARGE_U`."""
     if u < 0.1:
         p0 = 0.0
         p1 = 0.0
@@ -107,15 +104,13 @@ def exponential_phi(u):
             term_u *= -u
             fact *= k + 3
         return p0, p1
-    if u > PHI_LARGE_U:
-        return (1.0 - 1.0 / u) / u, (1.0 / u) / u
     e = np.exp(-u)
     return (u - 1.0 + e) / (u * u), (1.0 - (1.0 + u) * e) / (u * u)
 
 
 @njit(cache=True, inline="always")
 def _phi(rate, tau):
-    """``(phi0, phi1)`` of one exponential over a step tau (not divided by tau).
+    """``(phi0, phi1)`` of one exponential over a step tau (see :func:`exponential_phi`).
 
     For u = rate·tau beyond :data:`PHI_LARGE_U` (the exchange limit, k·dt beyond what
     doubles resolve) they are ``(1 - 1/u)/rate`` and ``(1/u)/rate``, formed from the rate:
@@ -124,8 +119,20 @@ def _phi(rate, tau):
     u = rate * tau
     if u > PHI_LARGE_U:
         return (1.0 - 1.0 / u) / rate, (1.0 / u) / rate
-    p0, p1 = exponential_phi(u)
+    p0, p1 = _phi_scaled(u)
     return tau * p0, tau * p1
+
+
+@njit(cache=True)
+def exponential_phi(rates, dt):
+    """``(phi0, phi1)``, arrays like ``rates``: the exact weights of a piecewise-linear g against
+    each :math:`e^{-a(t_n-s)}` over one step dt (the twin is
+    :func:`memdiff.quadrature.exponential_phi`). Finite for every a·dt >= 0, inf included."""
+    phi0 = np.empty(rates.size)
+    phi1 = np.empty(rates.size)
+    for m in range(rates.size):
+        phi0[m], phi1[m] = _phi(rates[m], dt)
+    return phi0, phi1
 
 
 @njit(cache=True)

@@ -14,9 +14,12 @@ convolution rule (:mod:`memdiff.quadrature`):
 
 - exponential-sum kernels: variable-step BDF2 (ℓ = r²/(1+2r), r the step ratio), L-stable
   and second order; the first step is taken as geometric backward-Euler sub-steps
-  (:func:`memdiff._stepping.start_substeps`);
+  (:func:`memdiff.integrator.start_substeps`);
 - power law: L1 (direct or with a sum-of-exponentials history) or GL, ℓ = 0;
 - product rule: BDF2 after one backward-Euler step.
+
+The schemes live in :mod:`memdiff.schemes` (one module each), the time loop in
+:mod:`memdiff.integrator`; this module chooses, builds and runs them, and resumes checkpoints.
 
 Uniform and graded time grids (:class:`memdiff.TimeGrid`) are accepted by the
 ``exponential``, ``l1`` and ``soe`` rules; ``gl`` and ``product`` are uniform-only.
@@ -26,24 +29,22 @@ The history starts empty: no flux memory before t = 0, so :math:`q(0) = -D_\text
 
 from __future__ import annotations
 
-import math
 import warnings
-from typing import NamedTuple
 
 import numpy as np
 
-from . import _checkpoint, _stepping, _validate, quadrature
+from . import _backend, _checkpoint, _validate, integrator, schemes
+from ._stack import caller_stacklevel
 from .grid import Grid
-from .quadrature import DirectPlan, ExponentialPlan, SOEPlan, exponential_phi
-from .quadrature.direct import check_direct_cost
+from .schemes._checks import MAX_HISTORY_ROUNDING, MAX_IMPLICIT_COEFFICIENT, SOE_MIN_ALPHA, check_soe_alpha
 from .solution import Solution
 from .timegrid import TimeGrid
 
-__all__ = ["solve"]
+__all__ = ["MAX_HISTORY_ROUNDING", "MAX_IMPLICIT_COEFFICIENT", "SOE_MIN_ALPHA", "build_scheme", "resume", "solve"]
 
 
 def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=None, save_at=None,
-          progress=False, source=None, tol=None, checkpoint=None, checkpoint_every=None) -> Solution:
+          progress=False, source=None, tol=None, checkpoint=None, checkpoint_every=None, backend=None) -> Solution:
     r"""Solve the memory-flux diffusion equation with no-flux walls.
 
     Parameters
@@ -61,8 +62,8 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         Instead of ``t_final`` and ``dt``: any step times, e.g.
         ``TimeGrid.graded(t_final, n_steps, grading)`` (schemes exponential, l1, soe).
     scheme : str, optional
-        ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"`` or ``"product"`` (see
-        :mod:`memdiff.quadrature`). ``None`` picks the natural rule for the kernel:
+        ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"``, ``"product"`` or any scheme registered
+        with :func:`memdiff.schemes.register` (see :mod:`memdiff.schemes`). ``None`` picks the natural rule for the kernel:
         ``"exponential"`` for an exponential sum (Fickian, Jeffreys); for a power law ``"l1"``
         up to ``quadrature.SOE_ABOVE_STEPS`` (2500) steps and ``"soe"`` beyond, where direct
         L1's O(n²) history is slower (the two agree to ``tol``), and ``"soe"`` whenever ``tol``
@@ -84,6 +85,8 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         and gives the same result bit for bit.
     checkpoint_every : int or float
         An int counts steps, a float seconds of wall time (default: 60.0 seconds).
+    backend : {"numba", "numpy"}, optional
+        The compiled loops (default) or their pure-NumPy twins (slow; same results to rounding).
 
     Returns
     -------
@@ -103,133 +106,90 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     if not isinstance(grid, Grid):
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
     progress = _validate.boolean("progress", progress)
+    _backend.get(backend)  # a bad name is refused before anything is built
     tg = _time_grid(t_final, dt, time_grid)
     if source is not None and not callable(source):
         raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
     if checkpoint is not None and source is not None:
         raise ValueError("checkpoint: a run with a source cannot be checkpointed (a callable cannot be saved)")
-    saves = _stepping.save_steps(save_at, tg.t)
-    c = _stepping.initial_field("c0", c0, grid)
-    run = _prepare(kernel, grid, c.copy(), tg, scheme, tol, source)
+    saves = integrator.save_steps(save_at, tg.t)
+    c = integrator.initial_field("c0", c0, grid)
+    cls = schemes.select(kernel, scheme, n_steps=tg.n_steps, tol=tol)
+    options = _options(cls, tol)
+    if scheme is None and cls is schemes.SOEScheme:
+        check_soe_alpha(kernel, None)
+    _warn_if_ill_posed(kernel)
+
+    def build():
+        return build_scheme(cls, kernel, grid, tg, c.copy(), source=source, backend=backend, **options)
+
+    run = build()
     ckpt = None if checkpoint is None else _checkpoint.Writer(checkpoint, checkpoint_every, run, saves)
+    return integrator.integrate(run, saves, progress=progress, checkpoint=ckpt, rebuild=lambda: (build(), [], 0))
+
+
+def build_scheme(cls, kernel, grid, time_grid, c, *, source=None, backend=None, **options):
+    """``cls(kernel, grid, time_grid, c, ...)`` after the checks every scheme shares: the kernel is
+    supported and a uniform-only scheme gets uniform steps (``ValueError`` naming both otherwise)."""
+    if not cls.supports(kernel):
+        ok = schemes.available(kernel)
+        raise ValueError(f"scheme {cls.name!r} does not support kernel {type(kernel).__name__}; "
+                         f"schemes for it: {', '.join(ok) if ok else 'none'}")
+    if not time_grid.is_uniform and not cls.graded:
+        graded = [n for n in schemes.available(kernel) if schemes.get(n).graded]
+        raise ValueError(f"time_grid: scheme {cls.name!r} supports uniform time grids only, got a non-uniform one "
+                         f"for kernel {type(kernel).__name__}; schemes for it on graded grids: "
+                         f"{', '.join(graded) if graded else 'none'}")
+    return cls(kernel, grid, time_grid, c, source=source, backend=backend, **options)
+
+
+def _options(cls, tol) -> dict:
+    if tol is None:
+        return {}
+    if "tol" not in cls.options:
+        raise ValueError(f"tol applies to scheme 'soe' only, not to {cls.name!r}")
+    return {"tol": _validate.in_interval("tol", tol, 0.0, 1.0)}
+
+
+def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False, backend=None):
+    """Continue the run saved in the checkpoint ``path``; returns its :class:`~memdiff.Solution`.
+
+    By default the resumed run goes on writing checkpoints to the same file at the same
+    interval, keeping the checkpoint's extra entries (see :class:`memdiff._checkpoint.Destination`);
+    ``checkpoint`` and ``checkpoint_every`` override that. Every field of the file is
+    checked first (:func:`memdiff._checkpoint.read`): a file that does not describe a consistent
+    run is a ``ValueError`` naming the field, never a crash. The result equals an
+    uninterrupted run's bit for bit.
+    """
+    saved = _checkpoint.read(path)
+    cfg = saved.config
+    cls = schemes.get(cfg["scheme"])
+    options = {} if cfg["tol"] is None else {"tol": cfg["tol"]}
 
     def rebuild():
-        return _prepare(kernel, grid, c.copy(), tg, scheme, tol, source), [], 0
+        try:
+            run = build_scheme(cls, saved.kernel, saved.grid, saved.time_grid, saved.state["c"].copy(),
+                               backend=backend, **options)
+        except (ValueError, TypeError, ArithmeticError) as exc:
+            raise ValueError(f"{str(path)!r}: the run of checkpoint fields config.kernel, config.kernel_params, config.scheme "
+                             f"and t cannot be rebuilt ({' '.join(str(exc).split())})") from None
+        try:
+            run.load_state(saved.state)  # read() derived the same shapes from the same description
+        except ValueError:
+            raise ValueError(f"{str(path)!r}: the saved state does not fit the rebuilt run") from None
+        # at step 0 the loop saves the initial state itself
+        snapshots = [row.copy() for row in saved.snapshots] if saved.n > 0 else []
+        return run, snapshots, saved.n
 
-    return _execute(run, saves, [], 0, 0.0, progress, ckpt, rebuild)
-
-
-def _prepare(kernel, grid, c, tg, scheme, tol, source):
-    """Choose the rule, build the plan and the stepper: ``(kernel, grid, tg, rule, tol, advance, state, source)``."""
-    rule = quadrature.select(kernel, scheme, n_steps=tg.n_steps, tol=tol)
-    _warn_if_ill_posed(kernel)
-    if not tg.is_uniform and rule.name in ("gl", "product"):
-        raise ValueError(f"time_grid: scheme {rule.name!r} supports uniform time grids only; "
-                         "use 'l1' or 'soe' (power law) or 'exponential' on a graded grid")
-    if tol is not None:
-        if rule is not quadrature.SumOfExponentialsL1:
-            raise ValueError(f"tol applies to scheme 'soe' only, not to {rule.name!r}")
-        tol = _validate.in_interval("tol", tol, 0.0, 1.0)
-    what = f"{kernel!r} under scheme {rule.name!r}"
-    tau = tg.steps
-    t = tg.t.copy()  # writable: numba types read-only arrays differently (one signature per loop)
-    if rule is quadrature.SumOfExponentialsL1:
-        _check_soe_alpha(kernel, scheme)
-        plan = rule.plan(kernel, float(tau.min()), tg.n_steps, tol=tol, t_final=tg.t_final)
-        advance, state = _soe_stepper(plan, grid, c, t, source)
-    elif rule is quadrature.L1 and not tg.is_uniform:
-        check_direct_cost(kernel, rule.name, tg.n_steps, grid.n_cells)
-        rl = kernel.riemann_liouville
-        _check_implicit(what, rl.D_alpha * math.gamma(2.0 - rl.alpha) * float(tau.max()) ** rl.alpha, grid, True)
-        advance, state = _l1_graded_stepper(rl.alpha, rl.D_alpha, grid, c, t, source)
-    else:
-        if getattr(rule, "direct_history", False):
-            check_direct_cost(kernel, rule.name, tg.n_steps, grid.n_cells)
-        plan = rule.plan(kernel, float(tau[0]), tg.n_steps)
-        if isinstance(plan, ExponentialPlan):
-            advance, state = _exponential_stepper(plan, grid, c, t, source, what)
-        elif isinstance(plan, DirectPlan):
-            advance, state = _direct_stepper(plan, grid, c, tg.n_steps, source, what)
-        else:
-            raise TypeError(f"unknown plan type {type(plan).__name__}")
-    return _Run(kernel, grid, tg, rule, tol, advance, state, source)
-
-
-class _Run(NamedTuple):
-    kernel: object
-    grid: Grid
-    tg: TimeGrid
-    rule: type
-    tol: float | None
-    advance: object
-    state: dict
-    source: object
-
-
-def _execute(run: _Run, saves, snapshots, n_start, wall_before, progress, ckpt, rebuild=None) -> Solution:
-    """Run the loop; turn a failure into an error that keeps the last good state, and Ctrl-C
-    into :class:`SolveInterrupted` after a final checkpoint. ``rebuild()`` returns a fresh
-    ``(run, snapshots, n_start)`` from which the failed run can be replayed."""
-    c = run.state["c"]
-    try:
-        snaps, wall = _stepping.run(
-            run.advance, c.copy, run.grid, run.tg.t, saves, with_source=run.source is not None, progress=progress,
-            n_start=n_start, snapshots=snapshots, on_chunk=None if ckpt is None else ckpt.maybe_write,
-            chunk_every=None if ckpt is None else ckpt.every_steps,
-        )
-    except _stepping._Interrupted as stop:
-        path = None
-        if ckpt is not None:
-            ckpt.write(stop.n, stop.snapshots, wall_before)
-            path = ckpt.path
-        steps, rows = _with_state(saves[: len(stop.snapshots)], stop.snapshots, stop.n, c)
-        partial = _solution(run, steps, rows, wall_before)
-        raise _stepping.SolveInterrupted(stop.n, float(run.tg.t[stop.n]), partial, path) from None
-    except _stepping.NonFiniteStateError as err:
-        if rebuild is not None and err.last_good is None:
-            err.last_good = _replay(rebuild, saves, err.step - 1)
-        raise
-    return _solution(run, saves, snaps, wall_before + wall)
-
-
-def _replay(rebuild, saves, last):
-    """Re-run deterministically up to step ``last`` (the last finite one)."""
-    try:
-        run, snapshots, n_start = rebuild()
-        keep = saves[saves <= last]
-        snaps, wall = _stepping.run(run.advance, run.state["c"].copy, run.grid, run.tg.t[: last + 1], keep,
-                                    with_source=run.source is not None, n_start=n_start, snapshots=snapshots)
-    except (ValueError, OSError, _stepping.NonFiniteStateError):
-        return None
-    steps, rows = _with_state(keep, snaps, last, run.state["c"])
-    return _solution(run, steps, rows, wall)
-
-
-def _with_state(steps_saved, snaps, n, c):
-    """The saved rows plus the current state at step ``n`` (unless step n was just saved)."""
-    steps = [int(s) for s in steps_saved]
-    rows = list(snaps)
-    if not steps or steps[-1] != n:
-        steps.append(int(n))
-        rows.append(c.copy())
-    return steps, rows
-
-
-def _solution(run: _Run, steps, snaps, wall) -> Solution:
-    steps = np.asarray(steps, dtype=np.int64)
-    return Solution(
-        t=run.tg.t[steps],
-        z=run.grid.z.copy(),
-        c=np.array(snaps),
-        kernel=run.kernel,
-        scheme=run.rule.name,
-        dt=float(run.tg.steps.max()),
-        n_steps=run.tg.n_steps,
-        wall_time=wall,
-        grid=run.grid,
-        time_grid=run.tg,
-        tol=(run.tol if run.tol is not None else run.rule.default_tol) if run.rule is quadrature.SumOfExponentialsL1 else None,
-    )
+    run, snapshots, n_start = rebuild()
+    every = checkpoint_every
+    if every is None:
+        every = cfg["every_steps"] if cfg["every_steps"] is not None else cfg["every_seconds"]
+    if checkpoint is None:
+        checkpoint = _checkpoint.Destination(path, **{k: cfg[k] for k in _checkpoint.EXTRA_ENTRIES if k in cfg})
+    writer = _checkpoint.Writer(checkpoint, every, run, saved.saves)
+    return integrator.integrate(run, saved.saves, snapshots=snapshots, n_start=n_start, wall_before=saved.wall,
+                                progress=progress, checkpoint=writer, rebuild=rebuild)
 
 
 def _time_grid(t_final, dt, time_grid) -> TimeGrid:
@@ -241,7 +201,7 @@ def _time_grid(t_final, dt, time_grid) -> TimeGrid:
         return time_grid
     if t_final is None or dt is None:
         raise ValueError("t_final and dt are required (or pass time_grid)")
-    t_final, n_steps, _ = _stepping.step_count(t_final, dt)
+    t_final, n_steps, _ = integrator.step_count(t_final, dt)
     return TimeGrid.uniform(t_final, n_steps)
 
 
@@ -262,186 +222,4 @@ def _warn_if_ill_posed(kernel) -> None:
     if d_long < -1e-12 * scale:  # beyond rounding: Jeffreys with beta -> 0 gives D beta/(1+beta) - eps
         warnings.warn(f"kernel {kernel!r}: its long-time diffusivity D_loc + integral of K_reg = {d_long:.4g} is "
                       "negative, so the problem is ill-posed (anti-diffusion: fine-scale modes grow); "
-                      "the solution will not converge as the grid is refined", RuntimeWarning, stacklevel=4)
-
-
-def _check(what: str, arrays, implicit_weight: float) -> None:
-    """``what`` reads "<kernel> under scheme '<name>'"."""
-    if not all(np.all(np.isfinite(a)) for a in arrays):
-        raise ValueError(f"kernel {what} gives non-finite weights")
-    if not implicit_weight > 0:
-        raise ValueError(
-            f"kernel {what} gives a non-positive implicit weight {implicit_weight:g}: "
-            "its local part must dominate the first step of memory"
-        )
-
-
-#: Largest implicit coefficient r = W0/dz² the exponential rule accepts. Its rounding stays at
-#: round-off up to here (measured <= 5e-15 relative at 4 .. 1000 cells, r = 1e20; Fickian and
-#: Jeffreys) and grows beyond it (1e-10 at r = 1e24, 1e-5 at 1e30): the flux g^{n-1} W0 on the
-#: right-hand side is ~ r times the field.
-MAX_IMPLICIT_COEFFICIENT = 1e20
-#: History rules (gl, l1, product, soe) keep every past gradient, so their right-hand side
-#: carries ~ r times the early field: their relative rounding error is about eps·r/n_cells
-#: (measured 0.1 .. 2 times that at 4 .. 1000 cells, r = 1e4 .. 1e16). Refused above this.
-MAX_HISTORY_ROUNDING = 1e-8
-
-
-#: Below this alpha the SOE of t^(-alpha) needs ~1/alpha trapezoid nodes before compression:
-#: measured build time 2.8 s at alpha = 1e-5, 17 s at 3e-6, 34 s at 1e-6, 127 s at 3e-7, and
-#: 98 GiB at 1e-8 (below 1e-16, 1 - alpha rounds to 1). Refused below it, before building.
-SOE_MIN_ALPHA = 1e-5
-
-
-def _check_soe_alpha(kernel, scheme) -> None:
-    alpha = kernel.riemann_liouville.alpha
-    if alpha < SOE_MIN_ALPHA:
-        chosen = "scheme='soe'" if scheme is not None else "scheme=None (which picks 'soe' beyond 2500 steps)"
-        raise ValueError(f"{chosen} needs alpha >= {SOE_MIN_ALPHA:g}, got alpha={alpha!r}: its sum of exponentials "
-                         f"needs ~1/alpha nodes (measured: 34 s to build at alpha = 1e-6, 98 GiB at 1e-8); use "
-                         "scheme='l1', which is accurate down to alpha = 1e-300 (L1 is exact as alpha -> 0)")
-
-
-def _check_implicit(what: str, off: float, grid: Grid, history: bool) -> None:
-    """Refuse a step whose implicit coefficient r = ``off``/dz² rounds away the answer.
-
-    ``off`` is the largest implicit weight W0 (flux weight times the step) of the run."""
-    eps = float(np.finfo(float).eps)
-    r = off / grid.dz**2
-    if history:
-        rounding = eps * r / grid.n_cells
-        if not rounding <= MAX_HISTORY_ROUNDING:
-            raise ValueError(
-                f"kernel {what}: the implicit coefficient W0/dz² = {r:.3g} (W0 = {off:.3g}, dz = {grid.dz:.3g}, "
-                f"n_cells = {grid.n_cells}) is too large for a history scheme: its relative rounding error is "
-                f"about eps·r/n_cells = {rounding:.2g}, above {MAX_HISTORY_ROUNDING:g}; the supported range is "
-                f"r <= {MAX_HISTORY_ROUNDING / eps * grid.n_cells:.3g} here. Use a smaller dt or diffusivity, "
-                "or a coarser grid")
-    elif not r <= MAX_IMPLICIT_COEFFICIENT:
-        raise ValueError(
-            f"kernel {what}: the implicit coefficient W0/dz² = {r:.3g} (W0 = {off:.3g}, dz = {grid.dz:.3g}) is "
-            f"above {MAX_IMPLICIT_COEFFICIENT:g}, where the implicit solve starts to round away the answer "
-            "(measured 1e-10 relative at 1e24, 1e-5 at 1e30); every non-uniform mode then decays by more than "
-            f"{MAX_IMPLICIT_COEFFICIENT:g} within one step anyway. Use a smaller dt or diffusivity, or a coarser grid")
-
-
-def _soe_stepper(plan: SOEPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source):
-    """Fast L1: O(M) exponential modes per face; sources as step integrals (as ``l1``)."""
-    loops = _stepping.LOOPS
-    soe = plan.soe
-    _check_implicit(f"with D_alpha={plan.D_alpha!r}, alpha={plan.alpha!r} under scheme 'soe'",
-                    math.gamma(2.0 - plan.alpha) * plan.D_alpha * float(np.diff(t).max()) ** plan.alpha, grid, True)
-    g_prev = np.diff(c) / grid.dz
-    U = np.zeros((soe.n_terms, grid.n_cells - 1))
-    empty = np.zeros((0, grid.n_cells))
-    weights, rates = soe.weights.copy(), soe.rates.copy()  # writable: one numba signature
-
-    def advance(n0, n1):
-        src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
-        return loops.run_soe(c, g_prev, U, n0, n1, grid.dz, t, plan.alpha, plan.D_alpha, weights, rates, src)
-
-    return advance, {"c": c, "g_prev": g_prev, "U": U}
-
-
-def _l1_graded_stepper(alpha: float, D_alpha: float, grid: Grid, c: np.ndarray, t: np.ndarray, source):
-    """L1 on non-uniform step times: the full flux history, O(n) per face and step."""
-    loops = _stepping.LOOPS
-    g_prev = np.diff(c) / grid.dz
-    Fh = np.zeros((t.size, grid.n_cells - 1))
-    empty = np.zeros((0, grid.n_cells))
-
-    def advance(n0, n1):
-        src = empty if source is None else _stepping.source_integrals(source, grid, t, n0, n1)
-        return loops.run_l1_graded(c, g_prev, Fh, n0, n1, grid.dz, t, alpha, D_alpha, src)
-
-    return advance, {"c": c, "g_prev": g_prev, "Fh": Fh}
-
-
-def _direct_stepper(plan: DirectPlan, grid: Grid, c: np.ndarray, n_steps: int, source, what: str):
-    """GL, L1, product on a uniform grid:
-    ``(I - W0 L) delta^n = lag delta^{n-1} + div(H^n + W0 g^{n-1}) + S^n``.
-
-    S^n: the step integral of the source for the one-step rules (GL, L1); for the
-    BDF2 product rule ``2 dt/3 s(t_n)``, after a backward-Euler start with ``dt s(t_1)``.
-    """
-    loops = _stepping.LOOPS
-    dt = plan.dt
-    t = dt * np.arange(n_steps + 1)
-    G = np.zeros((n_steps + 1, grid.n_cells - 1))
-    G[0] = np.diff(c) / grid.dz
-    delta = np.zeros(grid.n_cells)
-    empty = np.zeros((0, grid.n_cells))
-
-    def integrals(n0, n1):
-        return _stepping.source_integrals(source, grid, t, n0, n1)
-
-    def values(weight):
-        return lambda n0, n1: weight * _stepping.source_values(source, grid, t[n0 + 1:n1 + 1])
-
-    def stepper(p, source_rule):
-        off = p.W[0]
-        _check(what, (p.W, p.s), off)
-        _check_implicit(what, off, grid, True)
-        cp, inv = loops.tridiag_factor(off, grid.n_cells, grid.dz)
-
-        def run(n0, n1):
-            src = empty if source is None else source_rule(n0, n1)
-            return loops.run_direct(c, G, delta, n0, n1, grid.dz, off, p.lag, cp, inv, p.W, p.s, src)
-
-        return run
-
-    state = {"c": c, "G": G, "delta": delta}
-    if plan.start is None:
-        return stepper(plan, integrals), state
-    main, first = stepper(plan, values(2.0 * dt / 3.0)), stepper(plan.start, values(dt))
-
-    def advance(n0, n1):
-        if n0 == 0:
-            status = first(0, 1)
-            if status != _stepping.OK:
-                return status
-            n0 = 1
-        return main(n0, n1) if n1 > n0 else _stepping.OK
-
-    return advance, state
-
-
-def _exponential_stepper(plan: ExponentialPlan, grid: Grid, c: np.ndarray, t: np.ndarray, source, what: str):
-    """Variable-step BDF2 in the flux with the exact exponential history, on the step
-    times ``t`` with step 1 replaced by geometric backward-Euler sub-steps."""
-    loops = _stepping.LOOPS
-    # the implicit weight / w = local + sum_m w_m phi0_m(tau) is monotone in tau: check both ends
-    for tau in (float(np.min(np.diff(t))), float(np.max(np.diff(t)))):
-        phi0, _ = exponential_phi(plan.rates, tau)
-        _check(what, (plan.weights, plan.rates, phi0), plan.local + float(plan.weights @ phi0))
-    _check_implicit(what, tau * (plan.local + float(plan.weights @ phi0)), grid, False)
-    dz = grid.dz
-    stiffness = plan.local * (2.0 / dz) ** 2 + plan.stiffest_rate
-    # Beyond 2^62/dt the start takes its maximum of 60 sub-steps whatever the stiffness: the cap
-    # changes nothing but keeps dt/h1 finite (k(1+beta) up to 1.8e308, where 0.25/stiffness is subnormal)
-    stiffness = min(stiffness, 2.0**62 / float(t[1]))
-    subs = _stepping.start_substeps(float(t[1]), stiffness, t.size - 1)
-    t_start = np.concatenate([[0.0], np.cumsum(subs[:-1]), [t[1]]])
-    g_prev = np.diff(c) / dz
-    H = np.zeros((plan.n_modes, grid.n_cells - 1))
-    delta = np.zeros(grid.n_cells)
-    empty = np.zeros((0, grid.n_cells))
-    args = (plan.local, plan.weights, plan.rates)
-
-    def advance(n0, n1):
-        if n0 == 0:
-            c_start = c.copy()
-            src = empty if source is None else _stepping.source_values(source, grid, t_start[1:])
-            status = loops.run_exponential(c, g_prev, H, delta, 0, len(subs), dz, t_start, len(subs), *args, src)
-            if status != _stepping.OK:
-                return 1
-            # BDF2 then lags the whole first step: measured second order this way, first
-            # order when the variable-step formula runs through the last sub-step instead
-            delta[:] = c - c_start
-            n0 = 1
-        if n1 <= n0:
-            return _stepping.OK
-        src = empty if source is None else _stepping.source_values(source, grid, t[n0 + 1:n1 + 1])
-        return loops.run_exponential(c, g_prev, H, delta, n0, n1, dz, t, 1, *args, src)
-
-    return advance, {"c": c, "g_prev": g_prev, "H": H, "delta": delta}
+                      "the solution will not converge as the grid is refined", RuntimeWarning, stacklevel=caller_stacklevel())

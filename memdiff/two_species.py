@@ -21,14 +21,15 @@ import math
 
 import numpy as np
 
-from . import _stepping, _validate
+from . import _backend, _validate, integrator
 from .grid import Grid
 from .solution import TwoSpeciesSolution
 
 __all__ = ["solve_two_species"]
 
 
-def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None, progress=False) -> TwoSpeciesSolution:
+def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None, progress=False,
+                      backend=None) -> TwoSpeciesSolution:
     r"""Solve Eq. (1) (``react_diff``) on ``grid``.
 
     Parameters
@@ -38,7 +39,7 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
         Initial diffusing and non-diffusing species, any partition.
     D, k, beta : float
         Diffusivity, exchange rate, partition ratio (all > 0).
-    t_final, dt, save_at, progress
+    t_final, dt, save_at, progress, backend
         As in :func:`memdiff.solve`.
 
     Returns
@@ -80,25 +81,25 @@ def solve_two_species(grid, cd0, cnd0, *, D, k, beta, t_final, dt, save_at=None,
     k = _validate.positive("k", k)
     beta = _validate.positive("beta", beta)
     progress = _validate.boolean("progress", progress)
-    t_final, n_steps, dt_used = _stepping.step_count(t_final, dt)
+    t_final, n_steps, dt_used = integrator.step_count(t_final, dt)
     t = dt_used * np.arange(n_steps + 1)
     t[-1] = t_final
-    saves = _stepping.save_steps(save_at, t)
-    cd = _stepping.initial_field("cd0", cd0, grid)
-    cnd = _stepping.initial_field("cnd0", cnd0, grid)
-    loops = _stepping.LOOPS
+    saves = integrator.save_steps(save_at, t)
+    cd = integrator.initial_field("cd0", cd0, grid)
+    cnd = integrator.initial_field("cnd0", cnd0, grid)
+    loops = _backend.get(backend)
     dz = grid.dz
     starts = _start_substeps(dt_used, n_steps, D * (2.0 / dz) ** 2 + k * (1.0 + beta), k * (1.0 + beta), beta)
 
     def advance(n0, n1):
         while n0 < min(n1, len(starts)):
             for h, group in itertools.groupby(starts[n0]):
-                if loops.run_two_species(cd, cnd, 0, len(list(group)), dz, h, D, k, beta) != _stepping.OK:
+                if loops.run_two_species(cd, cnd, 0, len(list(group)), dz, h, D, k, beta) != loops.OK:
                     return n0 + 1
             n0 += 1
-        return loops.run_two_species(cd, cnd, n0, n1, dz, dt_used, D, k, beta) if n1 > n0 else _stepping.OK
+        return loops.run_two_species(cd, cnd, n0, n1, dz, dt_used, D, k, beta) if n1 > n0 else loops.OK
 
-    snaps, wall = _stepping.run(
+    snaps, wall = integrator.run(
         advance, lambda: (cd.copy(), cnd.copy()), grid, t, saves, progress=progress
     )
     return TwoSpeciesSolution(
@@ -137,7 +138,7 @@ def _start_substeps(dt: float, n_steps: int, stiffness: float, rate: float, beta
 
     The sub-step at time t is ``min(max(h1, t), cap(t), dt)``: geometric growth from
     ``h1 = min(1/(4 stiffness), dt/n_steps)`` resolves the start-up layer of rough data (as
-    :func:`memdiff._stepping.start_substeps`), and ``cap(t) = _LAYER_RHO/rate`` until the
+    :func:`memdiff.integrator.start_substeps`), and ``cap(t) = _LAYER_RHO/rate`` until the
     exchange layer has passed (then growing by t) resolves the relaxation at ``rate``.
     Depends only on the parameters, never on the data, so the solution stays linear in it.
     """

@@ -1,6 +1,25 @@
 import os
 
-os.environ.setdefault("MPLBACKEND", "agg")
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "agg")  # also set by the checkout's conftest.py, for the doctests of memdiff/
+
+
+@pytest.fixture
+def kernel_registry():
+    """The kernel registry as it was before the test, after it: kernels the test registered are
+    unregistered and any it replaced put back, so no test sees another's (test order does not
+    matter, under xdist or not)."""
+    from memdiff import kernels
+
+    before = {name: kernels.get_class(name) for name in kernels.available()}
+    yield kernels
+    for name in kernels.available():
+        if name not in before:
+            kernels.unregister(name)
+    for name, cls in before.items():
+        if name not in kernels.available() or kernels.get_class(name) is not cls:
+            kernels.register(cls, name=name, replace=True)
 
 
 def pytest_configure(config):
@@ -28,7 +47,7 @@ def pytest_configure(config):
     memdiff.solve(kernels.PowerLaw(1.0, 0.5), grid, c0, time_grid=TimeGrid.graded(0.01, 5, 2.0), scheme="l1")
     memdiff.solve_two_species(grid, c0, c0, D=1.0, k=1.0, beta=1.0, t_final=0.01, dt=0.002)
     memdiff._numba.reciprocal_series(np.ones(3))
-    memdiff._numba.exponential_phi(0.5)
+    memdiff._numba.exponential_phi(np.array([0.5]), 1.0)
     from memdiff import particles
 
     particles.two_state(2, D=1.0, k=1.0, beta=1.0, t=[0.0, 0.1], seed=0)

@@ -49,9 +49,9 @@ def test_exponential_loop_matches_twin(graded):
 def test_exponential_phi_compiled_matches_numpy():
     from memdiff.quadrature import exponential_phi
 
-    for u in (0.0, 1e-8, 0.03, 0.0999, 0.1, 0.7, 5.0, 300.0):
-        p0, p1 = exponential_phi(np.array([u]), 1.0)
-        np.testing.assert_allclose(_numba.exponential_phi(u), (p0[0], p1[0]), rtol=1e-14)
+    rates = np.array([0.0, 1e-8, 0.03, 0.0999, 0.1, 0.7, 5.0, 300.0, 701.0, 1e300, np.inf])
+    for dt in (1.0, 1e-3, 2.5):  # one signature and the same units: (rates, dt) -> (phi0, phi1)
+        np.testing.assert_allclose(_numba.exponential_phi(rates, dt), exponential_phi(rates, dt), rtol=1e-14, atol=0)
 
 
 @pytest.mark.parametrize("graded", [False, True])

@@ -45,6 +45,7 @@ __all__ = [
     "l1_weights",
     "register",
     "select",
+    "unregister",
     "soe_approximation",
 ]
 
@@ -62,10 +63,32 @@ _PREFERENCE = ("exponential", "l1", "gl", "product")
 SOE_ABOVE_STEPS = 2500
 
 
-def register(rule: type[ConvolutionRule]) -> type[ConvolutionRule]:
-    """Register a :class:`ConvolutionRule` subclass under ``rule.name``."""
-    _RULES[rule.name] = rule
+def register(rule: type[ConvolutionRule], *, replace: bool = False) -> type[ConvolutionRule]:
+    """Register a :class:`ConvolutionRule` subclass under ``rule.name``; returns it.
+
+    The rule then runs as a scheme (:mod:`memdiff.schemes`): a :class:`DirectPlan` on uniform
+    step times only, an :class:`ExponentialPlan` on any step times if the rule sets
+    ``graded = True``. Refuses (``TypeError``) anything but a concrete ConvolutionRule subclass
+    with a string name, and (``ValueError``) a name already taken, unless ``replace=True``."""
+    if not (isinstance(rule, type) and issubclass(rule, ConvolutionRule)):
+        raise TypeError(f"rule must be a subclass of memdiff.quadrature.ConvolutionRule, got {rule!r}")
+    if getattr(rule, "__abstractmethods__", None):
+        raise TypeError(f"rule {rule.__name__} is abstract: it must define {', '.join(sorted(rule.__abstractmethods__))}")
+    name = getattr(rule, "name", None)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise TypeError(f"rule {rule.__name__} needs a class attribute name, an identifier string, got {name!r}")
+    if name in _RULES and not replace:
+        raise ValueError(f"a rule named {name!r} is already registered ({_RULES[name].__name__}); "
+                         "pass replace=True to replace it")
+    _RULES[name] = rule
     return rule
+
+
+def unregister(name: str) -> None:
+    """Remove the rule ``name`` (``KeyError`` if there is none)."""
+    if name not in _RULES:
+        raise KeyError(f"no rule {name!r} is registered")
+    del _RULES[name]
 
 
 for _rule in (Exponential, GrunwaldLetnikov, L1, ProductTrapezoid, SumOfExponentialsL1):

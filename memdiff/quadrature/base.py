@@ -22,10 +22,51 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._loops import exponential_phi
 from ..kernels import MemoryKernel
 
 __all__ = ["ConvolutionRule", "ExponentialPlan", "DirectPlan", "exponential_phi"]
+
+
+def exponential_phi(rates: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    r"""Exact weights of a piecewise-linear g against :math:`e^{-a(t_n-s)}` over one step:
+
+    .. math::
+
+        \int_{t_{n-1}}^{t_n} e^{-a(t_n-s)} g(s)\,ds = \varphi_1 g^{n-1} + \varphi_0 g^n,\quad
+        \varphi_0 = \Delta t\,\frac{u-1+e^{-u}}{u^2},\quad
+        \varphi_1 = \Delta t\,\frac{1-(1+u)e^{-u}}{u^2},\quad u = a\Delta t,
+
+    with Taylor series for small u (no cancellation). Beyond u = 700, where
+    :math:`e^{-u} < 10^{-304}`, they are :math:`\varphi_0 = (1-1/u)/a` and
+    :math:`\varphi_1 = (1/u)/a`, formed from the rate: finite and exact for any u, inf
+    included (the exchange limit a dt → ∞, where :math:`\varphi_0 \to 1/a`).
+    """
+    rates = np.asarray(rates, dtype=float)
+    with np.errstate(over="ignore"):  # u = inf is the limit, handled below
+        u = rates * dt
+    small = u < 0.1
+    large = u > 700.0
+    us = np.where(small, u, 0.0)
+    ul = np.where(small | large, 1.0, u)
+    # sum_k (-u)^k/(k+2)!  and  sum_k (-1)^k (k+1) u^k/(k+2)!, 12 terms: error < 0.1^12/14!
+    phi0_s = np.zeros_like(u)
+    phi1_s = np.zeros_like(u)
+    fact = 2.0
+    for k in range(12):
+        term = (-us) ** k / fact
+        phi0_s += term
+        phi1_s += (k + 1) * term
+        fact *= k + 3
+    e = np.exp(-ul)
+    phi0_l = (ul - 1.0 + e) / ul**2
+    phi1_l = (1.0 - (1.0 + ul) * e) / ul**2
+    mid0 = dt * np.where(small, phi0_s, phi0_l)
+    mid1 = dt * np.where(small, phi1_s, phi1_l)
+    if not np.any(large):
+        return mid0, mid1
+    inv_u = 1.0 / np.where(large, u, 1.0)
+    a = np.where(large, rates, 1.0)
+    return np.where(large, (1.0 - inv_u) / a, mid0), np.where(large, inv_u / a, mid1)
 
 
 @dataclass(frozen=True)

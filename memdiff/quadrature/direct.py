@@ -4,56 +4,18 @@ integrable kernel. History cost O(n) per face and step; the numba loop is the re
 from __future__ import annotations
 
 import math
-import os
-import sys
 import warnings
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
 from scipy import integrate
 
-from .. import _numba
+from .. import _backend
+from .._stack import caller_stacklevel
 from ..kernels import MemoryKernel
-from .._loops import exponential_phi
-from .base import ConvolutionRule, DirectPlan
+from .base import ConvolutionRule, DirectPlan, exponential_phi
 
-__all__ = ["GrunwaldLetnikov", "L1", "ProductTrapezoid", "check_direct_cost", "gl_weights", "l1_weights"]
-
-#: A direct history above this many multiply-adds is refused (about an hour at the measured
-#: 2.7-3.9e8 per second of the compiled loop, 200 cells, 4000-8000 steps, 2-core machine) ...
-MAX_DIRECT_WORK = 1e12
-#: ... and above this one warns (about half a minute).
-WARN_DIRECT_WORK = 1e10
-#: A direct history whose stored gradients, (n_steps + 1)·(n_cells - 1) doubles, exceed this is refused.
-MAX_DIRECT_BYTES = 4 * 2**30
-
-
-def check_direct_cost(kernel: MemoryKernel, scheme: str, n_steps: int, n_cells: int) -> None:
-    r"""Refuse (``ValueError``) or warn (``RuntimeWarning``) before a direct history is built.
-
-    A direct history keeps the face gradients of every step, :math:`8(N+1)(n_	ext{cells}-1)`
-    bytes, and sums over all of them at every step, :math:`N^2(n_	ext{cells}-1)/2`
-    multiply-adds (plus :math:`N^2/2` for the L1 weights): above :data:`MAX_DIRECT_WORK` or
-    :data:`MAX_DIRECT_BYTES` it is refused, above :data:`WARN_DIRECT_WORK` it warns. Both name
-    the estimate and the faster scheme for the kernel.
-    """
-    work = 0.5 * float(n_steps) ** 2 * n_cells
-    memory = 8.0 * (n_steps + 1) * (n_cells - 1)
-    if kernel.riemann_liouville is not None:
-        faster = ("scheme='soe' gives the same L1 answer to its tol (default 1e-10) with O(N M) work and memory, "
-                  "M ~ 30-40 exponentials (scheme=None picks it beyond 2500 steps)")
-    elif kernel.exponential_sum() is not None:
-        faster = "scheme='exponential' is exact for this kernel's exponential sum with O(N) work and O(1) memory per face"
-    else:
-        faster = "use fewer steps (a coarser dt)"
-    estimate = (f"scheme {scheme!r} with {n_steps} steps on {n_cells} cells keeps a direct history: about {work:.2g} "
-                f"multiply-adds (~{work / 3e8:.2g} s at 3e8/s) and {memory / 2**30:.3g} GiB of stored gradients")
-    if work > MAX_DIRECT_WORK or memory > MAX_DIRECT_BYTES:
-        raise ValueError(f"{estimate}, above the limits {MAX_DIRECT_WORK:.0e} multiply-adds and "
-                         f"{MAX_DIRECT_BYTES / 2**30:g} GiB; {faster}")
-    if work > WARN_DIRECT_WORK:
-        warnings.warn(f"{estimate}; {faster}", RuntimeWarning, stacklevel=_caller_stacklevel())
-
+__all__ = ["GrunwaldLetnikov", "L1", "ProductTrapezoid", "gl_weights", "l1_weights"]
 
 def gl_weights(order: float, n: int) -> np.ndarray:
     r"""Grünwald-Letnikov weights :math:`\omega_j = (1 - (\gamma+1)/j)\,\omega_{j-1}`, :math:`\omega_0 = 1`,
@@ -68,22 +30,7 @@ def l1_weights(alpha: float, n: int) -> np.ndarray:
     return (j + 1.0) ** (1.0 - alpha) - j ** (1.0 - alpha)
 
 
-_PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def _caller_stacklevel() -> int:
-    """The ``stacklevel`` that makes a warning point at the first frame outside memdiff
-    (the user's ``solve(...)`` call, however deep the solver's own call chain is)."""
-    frame, level = sys._getframe(1), 1
-    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE_DIR + os.sep):
-        frame, level = frame.f_back, level + 1
-    return level
-
-
 class _RiemannLiouvilleRule(ConvolutionRule):
-    #: the history is a direct sum over every past step (see :func:`check_direct_cost`)
-    direct_history = True
-
     @classmethod
     def supports(cls, kernel: MemoryKernel) -> bool:
         return kernel.riemann_liouville is not None
@@ -127,7 +74,7 @@ class GrunwaldLetnikov(_RiemannLiouvilleRule):
                 "times alike. Use scheme='l1', or 'soe' on a graded "
                 "memdiff.TimeGrid.graded(...), at the same cost or less.",
                 RuntimeWarning,
-                stacklevel=_caller_stacklevel(),
+                stacklevel=caller_stacklevel(),
             )
         scale = rl.D_alpha * dt**a
         omega = gl_weights(1.0 - a, n_steps)
@@ -154,10 +101,11 @@ class L1(_RiemannLiouvilleRule):
     order = "2-alpha (smooth in time); 1 (non-smooth data, fixed t)"
 
     @classmethod
-    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int) -> DirectPlan:
+    def plan(cls, kernel: MemoryKernel, dt: float, n_steps: int, *, backend=None) -> DirectPlan:
+        """``backend`` runs the O(n²) series inversion (compiled by default, see :mod:`memdiff._backend`)."""
         rl = kernel.riemann_liouville
         b = l1_weights(rl.alpha, n_steps)
-        W = math.gamma(2.0 - rl.alpha) * dt**rl.alpha * rl.D_alpha * _numba.reciprocal_series(b)
+        W = math.gamma(2.0 - rl.alpha) * dt**rl.alpha * rl.D_alpha * _backend.get(backend).reciprocal_series(b)
         return DirectPlan(dt=dt, W=W, s=np.zeros(n_steps + 1))
 
 
@@ -179,7 +127,6 @@ class ProductTrapezoid(ConvolutionRule):
 
     name = "product"
     order = "2"
-    direct_history = True
     _GAUSS_POINTS = 10
 
     @classmethod

@@ -1,8 +1,14 @@
-"""The time loop, written once: step counts, save points, chunks, progress, errors.
+"""The time loop, written once, for every scheme: step counts, first-step sub-steps, save
+points, sources, chunks, progress, Ctrl-C, non-finite replay and checkpoints.
 
-The compiled loops (:mod:`memdiff._numba`) advance a chunk of steps; this module
-decides the chunks (save points, progress ticks, source-buffer size), copies the
-saved states and turns a loop's status into an exception.
+A scheme (:mod:`memdiff.schemes`) advances a chunk of steps; this module decides the chunks
+(save points, progress ticks, checkpoint intervals, source-buffer size), copies the saved
+states, writes checkpoints between chunks, and turns a status or a Ctrl-C into an exception
+that keeps what was computed (:mod:`memdiff.errors`). :func:`integrate` is the whole run;
+:func:`run` the bare loop (also driving :func:`memdiff.solve_two_species`).
+
+Data flow: parameters -> kernel -> scheme -> **integrator** -> :class:`~memdiff.Solution`.
+The integrator knows no scheme by name and imports none.
 """
 
 from __future__ import annotations
@@ -16,61 +22,15 @@ from collections.abc import Callable
 import numpy as np
 from numpy.polynomial.legendre import leggauss
 
-from . import _numba, _validate
+from . import _validate
+from .errors import Interrupted, NonFiniteStateError, SolveInterrupted
 from .grid import Grid
 
-# Which implementation of the loops runs: the compiled one, or its NumPy twin (tests).
-LOOPS = _numba
-
-OK = _numba.OK
+#: the status a loop returns when every step of a chunk finished with a finite state
+OK = -1
 MAX_DEFAULT_SAVES = 1001
 _SOURCE_BUFFER = 1 << 22  # floats of source step-integrals held at once
 _GAUSS3 = leggauss(3)
-
-
-class NonFiniteStateError(FloatingPointError):
-    """The state became non-finite; ``step`` and ``t`` say where.
-
-    ``last_good`` is a :class:`~memdiff.Solution` holding every snapshot saved before the
-    failure and, as its last row, the state after step ``step - 1`` (the last finite
-    one), recomputed deterministically; None when it could not be rebuilt (a resumed run
-    whose checkpoint is gone).
-    """
-
-    def __init__(self, step: int, t: float, last_good=None):
-        super().__init__(f"the solution became non-finite at step {step} (t = {t:.6g})")
-        self.step = step
-        self.t = t
-        self.last_good = last_good
-
-
-class SolveInterrupted(KeyboardInterrupt):
-    """Ctrl-C (SIGINT) stopped a solve at a step boundary, cleanly.
-
-    ``step`` and ``t`` are where it stopped, ``partial`` a :class:`~memdiff.Solution` with
-    the snapshots saved so far and the state at ``step`` as its last row, ``checkpoint``
-    the file written on the way out (None if the run had none). It is a
-    ``KeyboardInterrupt``, so code that does not catch it stops as usual; the checkpoint
-    continues with :func:`memdiff.resume` exactly as an uninterrupted run would.
-    """
-
-    def __init__(self, step: int, t: float, partial=None, checkpoint=None):
-        where = f"interrupted at step {step} (t = {t:.6g})"
-        if checkpoint is not None:
-            where += f"; checkpoint written to {str(checkpoint)!r}"
-        super().__init__(where)
-        self.step = step
-        self.t = t
-        self.partial = partial
-        self.checkpoint = checkpoint
-
-
-class _Interrupted(Exception):
-    """Internal: SIGINT arrived; the loop stopped after step ``n``."""
-
-    def __init__(self, n: int, snapshots: list):
-        self.n = n
-        self.snapshots = snapshots
 
 
 #: the most steps a run may have (its step times alone take 8 bytes each)
@@ -196,7 +156,7 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
             next_save = next(save_iter, None)
         while n < n_steps:
             if guard.pressed:
-                raise _Interrupted(n, snapshots)
+                raise Interrupted(n, snapshots)
             stop = min(n_steps, n + tick, n + max_chunk, next_save if next_save is not None else n_steps)
             if chunk_every:
                 stop = min(stop, (n // chunk_every + 1) * chunk_every)
@@ -212,7 +172,7 @@ def run(advance: Callable[[int, int], int], state: Callable[[], tuple], grid: Gr
             if on_chunk is not None:
                 on_chunk(n, snapshots, time.perf_counter() - start)
         if guard.pressed and n < n_steps:
-            raise _Interrupted(n, snapshots)
+            raise Interrupted(n, snapshots)
     finally:
         guard.release()
         if bar is not None:
@@ -251,3 +211,82 @@ def _progress_bar(progress, n_steps):
     from tqdm.auto import tqdm
 
     return tqdm(total=n_steps, unit="step", desc="memdiff", dynamic_ncols=True)
+
+
+def integrate(scheme, saves, *, snapshots=None, n_start: int = 0, wall_before: float = 0.0, progress=False,
+              checkpoint=None, rebuild=None):
+    """Run ``scheme`` from step ``n_start`` to its last step, saving at ``saves``; a :class:`~memdiff.Solution`.
+
+    ``snapshots`` are the rows saved before ``n_start`` (a resumed run). ``checkpoint`` is a writer
+    (``every_steps``, ``maybe_write(n, snapshots, wall)``, ``write(...)``, ``path``;
+    :class:`memdiff._checkpoint.Writer`) called between chunks. A non-finite state raises
+    :class:`~memdiff.NonFiniteStateError` whose ``last_good`` is rebuilt by replaying
+    ``rebuild() -> (scheme, snapshots, n_start)`` deterministically up to the last finite step;
+    Ctrl-C raises :class:`~memdiff.SolveInterrupted` after a final checkpoint, with the solution so far.
+    """
+    c = scheme.state["c"]
+    tg = scheme.time_grid
+    try:
+        snaps, wall = run(
+            scheme.advance, c.copy, scheme.grid, tg.t, saves, with_source=scheme.source is not None, progress=progress,
+            n_start=n_start, snapshots=snapshots, on_chunk=None if checkpoint is None else checkpoint.maybe_write,
+            chunk_every=None if checkpoint is None else checkpoint.every_steps,
+        )
+    except Interrupted as stop:
+        path = None
+        if checkpoint is not None:
+            checkpoint.write(stop.n, stop.snapshots, wall_before)
+            path = checkpoint.path
+        steps, rows = _with_state(saves[: len(stop.snapshots)], stop.snapshots, stop.n, c)
+        partial = solution(scheme, steps, rows, wall_before)
+        raise SolveInterrupted(stop.n, float(tg.t[stop.n]), partial, path) from None
+    except NonFiniteStateError as err:
+        if rebuild is not None and err.last_good is None:
+            err.last_good = _replay(rebuild, saves, err.step - 1)
+        raise
+    return solution(scheme, saves, snaps, wall_before + wall)
+
+
+def _replay(rebuild, saves, last):
+    """Re-run deterministically up to step ``last`` (the last finite one)."""
+    try:
+        scheme, snapshots, n_start = rebuild()
+        keep = saves[saves <= last]
+        c = scheme.state["c"]
+        snaps, wall = run(scheme.advance, c.copy, scheme.grid, scheme.time_grid.t[: last + 1], keep,
+                          with_source=scheme.source is not None, n_start=n_start, snapshots=snapshots)
+    except (ValueError, OSError, NonFiniteStateError):
+        return None
+    steps, rows = _with_state(keep, snaps, last, c)
+    return solution(scheme, steps, rows, wall)
+
+
+def _with_state(steps_saved, snaps, n, c):
+    """The saved rows plus the current state at step ``n`` (unless step n was just saved)."""
+    steps = [int(s) for s in steps_saved]
+    rows = list(snaps)
+    if not steps or steps[-1] != n:
+        steps.append(int(n))
+        rows.append(c.copy())
+    return steps, rows
+
+
+def solution(scheme, steps, snaps, wall):
+    """The :class:`~memdiff.Solution` of ``scheme``'s run with rows ``snaps`` at step indices ``steps``."""
+    from .solution import Solution
+
+    steps = np.asarray(steps, dtype=np.int64)
+    tg = scheme.time_grid
+    return Solution(
+        t=tg.t[steps],
+        z=scheme.grid.z.copy(),
+        c=np.array(snaps),
+        kernel=scheme.kernel,
+        scheme=scheme.name,
+        dt=float(tg.steps.max()),
+        n_steps=tg.n_steps,
+        wall_time=wall,
+        grid=scheme.grid,
+        time_grid=tg,
+        tol=scheme.settings.get("tol"),
+    )

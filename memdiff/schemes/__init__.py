@@ -1,0 +1,121 @@
+"""Time discretisations of the memory flux: one module per scheme, one registry.
+
+=================  =============================================  ==============  ========
+name               kernels                                        order in Δt     graded
+=================  =============================================  ==============  ========
+``exponential``    exponential sums (Fickian, Jeffreys, user)     2               yes
+``gl``             Riemann-Liouville power law                    1               no
+``l1``             Riemann-Liouville power law                    2-α; 1          yes
+``soe``            Riemann-Liouville power law (fast L1)          as ``l1``       yes
+``product``        any kernel integrable at 0                     2               no
+=================  =============================================  ==============  ========
+
+A scheme (:class:`Scheme`) declares what it supports, owns its weights and its state, and
+advances it; :mod:`memdiff.integrator` runs the time loop around it; the weights are the pure
+functions of :mod:`memdiff.quadrature`. Adding a scheme is one new module with a
+:class:`Scheme` subclass and a call to :func:`register` (see docs/architecture.md).
+
+Convolution rules registered with :func:`memdiff.quadrature.register` are schemes too: their
+plan is stepped by the direct-history room (uniform steps) or the exponential one.
+"""
+
+from __future__ import annotations
+
+from .. import quadrature
+from ..kernels import MemoryKernel
+from ._rule import scheme_of_rule
+from .base import Scheme
+from .exponential import ExponentialScheme
+from .gl import GLScheme
+from .l1 import L1Scheme
+from .product import ProductScheme
+from .soe import SOEScheme
+
+__all__ = ["ExponentialScheme", "GLScheme", "L1Scheme", "ProductScheme", "SOEScheme", "Scheme", "available", "get",
+           "register", "select", "unregister"]
+
+_SCHEMES: dict[str, type[Scheme]] = {}
+_FROM_RULES: dict[type, type[Scheme]] = {}
+
+
+def register(scheme: type[Scheme], *, replace: bool = False) -> type[Scheme]:
+    """Register a :class:`Scheme` subclass under ``scheme.name``; returns it (usable as a decorator).
+
+    Refuses (``TypeError``) anything but a concrete Scheme subclass with a string name, and
+    (``ValueError``) a name already taken, unless ``replace=True``."""
+    if not (isinstance(scheme, type) and issubclass(scheme, Scheme)):
+        raise TypeError(f"scheme must be a subclass of memdiff.schemes.Scheme, got {scheme!r}")
+    if getattr(scheme, "__abstractmethods__", None):
+        raise TypeError(f"scheme {scheme.__name__} is abstract: it must define {', '.join(sorted(scheme.__abstractmethods__))}")
+    name = getattr(scheme, "name", None)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise TypeError(f"scheme {scheme.__name__} needs a class attribute name, an identifier string, got {name!r}")
+    if not isinstance(scheme.graded, bool):
+        raise TypeError(f"scheme {name!r}: graded must be True or False, got {scheme.graded!r}")
+    own_rule = name in quadrature.available() and getattr(scheme, "rule", None) is quadrature.get(name)
+    if (name in _SCHEMES or (name in quadrature.available() and not own_rule)) and not replace:
+        raise ValueError(f"a scheme named {name!r} is already registered ({get(name).__name__}); "
+                         "pass replace=True to replace it")
+    _SCHEMES[name] = scheme
+    return scheme
+
+
+def unregister(name: str) -> None:
+    """Remove the scheme ``name`` registered with :func:`register` (``KeyError`` if there is none)."""
+    if name not in _SCHEMES:
+        raise KeyError(f"no scheme {name!r} was registered with memdiff.schemes.register")
+    del _SCHEMES[name]
+
+
+def available(kernel: MemoryKernel | None = None) -> list[str]:
+    """Names of the registered schemes (and rules of :mod:`memdiff.quadrature`); with ``kernel``,
+    only those that support it."""
+    names = list(_SCHEMES) + [n for n in quadrature.available() if n not in _SCHEMES]
+    return [n for n in names if kernel is None or get(n).supports(kernel)]
+
+
+def get(name: str) -> type[Scheme]:
+    """The scheme class registered as ``name``."""
+    if not isinstance(name, str):
+        raise TypeError(f"scheme must be a string or None, got {name!r}")
+    rule = quadrature.get(name) if name in quadrature.available() else None
+    scheme = _SCHEMES.get(name)
+    if scheme is not None and (rule is None or getattr(scheme, "rule", rule) is rule):
+        return scheme
+    if rule is not None:  # a rule registered through memdiff.quadrature (or one replacing a built-in)
+        if rule not in _FROM_RULES:
+            _FROM_RULES[rule] = scheme_of_rule(rule)
+        return _FROM_RULES[rule]
+    raise ValueError(f"unknown scheme {name!r}; available: {', '.join(available())}")
+
+
+def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | None = None,
+           tol: float | None = None) -> type[Scheme]:
+    """The scheme for ``kernel``: ``scheme`` if given (checked), else the natural one.
+
+    The natural choice is :func:`memdiff.quadrature.select`'s (``exponential`` for an exponential
+    sum; for a power law ``l1``, or ``soe`` beyond ``quadrature.SOE_ABOVE_STEPS`` steps or when
+    ``tol`` is given; else ``product``), then any other registered scheme that supports it."""
+    if not isinstance(kernel, MemoryKernel):
+        raise TypeError(f"kernel must be a memdiff.kernels.MemoryKernel, got {kernel!r}")
+    if scheme is None:
+        try:
+            return get(quadrature.select(kernel, None, n_steps=n_steps, tol=tol).name)
+        except ValueError:
+            for name in _SCHEMES:
+                if _SCHEMES[name].supports(kernel):
+                    return _SCHEMES[name]
+            raise ValueError(f"no scheme supports kernel {kernel!r}; schemes: {', '.join(available())}") from None
+    cls = get(scheme)
+    if not cls.supports(kernel):
+        ok = available(kernel)
+        raise ValueError(f"scheme {scheme!r} does not support kernel {type(kernel).__name__}; "
+                         f"schemes for it: {', '.join(ok) if ok else 'none'}")
+    return cls
+
+
+for _cls, _rule in ((ExponentialScheme, quadrature.Exponential), (GLScheme, quadrature.GrunwaldLetnikov),
+                    (L1Scheme, quadrature.L1), (ProductScheme, quadrature.ProductTrapezoid),
+                    (SOEScheme, quadrature.SumOfExponentialsL1)):
+    _cls.rule = _rule  # the rule whose weights it steps: a replaced rule is then stepped by its own plan
+    register(_cls)
