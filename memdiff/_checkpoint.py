@@ -29,7 +29,7 @@ from . import _validate
 from ._filecheck import Archive, Fields, quote
 from ._files import atomic_write
 from .grid import Grid
-from .timegrid import TimeGrid
+from .timegrid import MAX_STEPS, TimeGrid
 
 FORMAT = "memdiff-checkpoint-1"
 DEFAULT_SECONDS = 60.0
@@ -302,7 +302,6 @@ def read(path) -> Saved:
 
 
 def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
-    from .integrator import MAX_STEPS  # not at the top: reading a config needs no numba
 
     t = f.step_times("t", archive.read("t", np.float64, 1), max_steps=MAX_STEPS)
     tg = TimeGrid(t, grading=float(cfg["grading"]))

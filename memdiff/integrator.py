@@ -25,6 +25,7 @@ from numpy.polynomial.legendre import leggauss
 from . import _validate
 from .errors import Interrupted, NonFiniteStateError, SolveInterrupted
 from .grid import Grid
+from .timegrid import MAX_STEPS
 
 #: the status a loop returns when every step of a chunk finished with a finite state
 OK = -1
@@ -33,8 +34,6 @@ _SOURCE_BUFFER = 1 << 22  # floats of source step-integrals held at once
 _GAUSS3 = leggauss(3)
 
 
-#: the most steps a run may have (its step times alone take 8 bytes each)
-MAX_STEPS = 10**9
 
 
 def step_count(t_final, dt) -> tuple[float, int, float]:

@@ -8,7 +8,10 @@ import numpy as np
 
 from . import _validate
 
-__all__ = ["TimeGrid"]
+__all__ = ["MAX_STEPS", "TimeGrid"]
+
+#: the most steps a run may have (its step times alone take 8 bytes each)
+MAX_STEPS = 10**9
 
 
 @dataclass(frozen=True)

@@ -392,10 +392,10 @@ def test_a_run_that_cannot_be_rebuilt_is_refused_by_its_fields(saved, tmp_path, 
     overflow, a start-up that cannot be resolved): the error names the fields the run is rebuilt from."""
     from memdiff import solver
 
-    def refuse(*args):
+    def refuse(*args, **kwargs):
         raise ZeroDivisionError("float division by zero")
 
-    monkeypatch.setattr(solver, "_prepare", refuse)
+    monkeypatch.setattr(solver, "build_scheme", refuse)
     _refused(saved["exponential"], r": the run of checkpoint fields config.kernel, config.kernel_params, config.scheme and t "
                                    r"cannot be rebuilt \(float division by zero\)$")
 

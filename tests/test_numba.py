@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import memdiff
-from memdiff import _loops, _numba, _stepping, kernels, quadrature
+from memdiff import _loops, _numba, kernels, quadrature
 
 JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") != "1"
 RNG = np.random.default_rng(42)
@@ -149,8 +149,7 @@ def test_tridiagonal_factor_solves_the_neumann_system():
 
 
 @pytest.mark.skipif(not JIT, reason="NUMBA_DISABLE_JIT=1")
-def test_no_recompilation_when_parameters_change(monkeypatch):
-    monkeypatch.setattr(_stepping, "LOOPS", _numba)
+def test_no_recompilation_when_parameters_change():
     grid = memdiff.Grid(16)
     c0 = np.cos(np.pi * grid.z) + 1
     runs = [
@@ -181,16 +180,14 @@ def test_no_recompilation_when_parameters_change(monkeypatch):
     assert all(n == 1 for n in before), dict(zip([f.__name__ for f in loops], before))
 
 
-def test_solver_end_to_end_with_numpy_twins(monkeypatch):
+def test_solver_end_to_end_with_numpy_twins():
     """The whole solve with the NumPy loops gives the compiled answer."""
     grid = memdiff.Grid(24)
     c0 = np.where(np.abs(grid.z) < 0.3, 1.0, 0.0)
     cases = [(kernels.Jeffreys(1.0, 30.0, 0.2), None), (kernels.PowerLaw(1.0, 0.5), "l1"), (kernels.Jeffreys(1.0, 30.0, 0.2), "product")]
     for kern, scheme in cases:
-        monkeypatch.setattr(_stepping, "LOOPS", _numba)
-        fast = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme)
-        monkeypatch.setattr(_stepping, "LOOPS", _loops)
-        slow = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme)
+        fast = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme, backend="numba")
+        slow = memdiff.solve(kern, grid, c0, t_final=0.1, dt=0.005, scheme=scheme, backend="numpy")
         np.testing.assert_allclose(fast.c, slow.c, rtol=1e-11, atol=1e-13)
 
 

@@ -19,13 +19,13 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import memdiff
-from memdiff import TimeGrid, _loops, _numba, _stepping, kernels
+from memdiff import TimeGrid, kernels
 
 EPS = np.finfo(np.float64).eps
 # Below the normal range a rounding error is absolute (half the subnormal spacing), not
 # relative; amplified by r <= 1e8 over <= 121 solves it stays below the smallest normal number.
 TINY = np.finfo(np.float64).tiny
-MAX_START_SUBSTEPS = 61  # _stepping.start_substeps caps the geometric start at 60 halvings (+1)
+MAX_START_SUBSTEPS = 61  # integrator.start_substeps caps the geometric start at 60 halvings (+1)
 
 
 def _settings(n):
@@ -73,8 +73,8 @@ class Case:
             return TimeGrid.graded(self.t_final, self.n_steps, self.grading)
         return TimeGrid.uniform(self.t_final, self.n_steps)
 
-    def solve(self, c0) -> memdiff.Solution:
-        kw = dict(scheme=self.scheme, tol=self.tol)
+    def solve(self, c0, backend=None) -> memdiff.Solution:
+        kw = dict(scheme=self.scheme, tol=self.tol, backend=backend)
         if self.grading > 1.0:
             kw["time_grid"] = self.time_grid
         else:
@@ -102,9 +102,9 @@ class TwoSpeciesCase:
     t_final: float
     n_steps: int
 
-    def solve(self, cd0, cnd0):
+    def solve(self, cd0, cnd0, backend=None):
         return memdiff.solve_two_species(self.grid, cd0, cnd0, D=self.D, k=self.k, beta=self.beta,
-                                         t_final=self.t_final, dt=self.t_final / self.n_steps)
+                                         t_final=self.t_final, dt=self.t_final / self.n_steps, backend=backend)
 
     @property
     def diffusion_number(self) -> float:
@@ -442,20 +442,14 @@ def test_fickian_variance_decreases_every_step(problem):
 TWIN_RTOL = 1e-10
 
 
-def _with_loops(module, run):
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(_stepping, "LOOPS", module)
-        return run()
-
-
 @_settings(60)
 @given(problems(max_cells=16, max_steps=20))
 @example((Case(kernels.Fickian(10.0), "product", memdiff.Grid(16, L=0.1), 10.0, 1), CHECKERBOARD[:16].copy()))  # r = 6.4e5
 @example((Case(kernels.PowerLaw(2.0, 0.3), "l1", memdiff.Grid(16, L=1.0), 1.0, 20, grading=2.5), np.linspace(0.0, 1.0, 16)))
 def test_compiled_loops_match_numpy_twins(problem):
     case, c0 = problem
-    fast = _with_loops(_numba, lambda: case.solve(c0)).c
-    slow = _with_loops(_loops, lambda: case.solve(c0)).c
+    fast = case.solve(c0, backend="numba").c
+    slow = case.solve(c0, backend="numpy").c
     err = np.abs(fast - slow).max()
     assert err <= TWIN_RTOL * np.abs(slow).max() + TINY, (err / max(np.abs(slow).max(), 1e-300), case)
 
@@ -466,8 +460,8 @@ def test_two_species_loop_matches_numpy_twin(data):
     case = data.draw(two_species_cases(max_cells=16, max_steps=20))
     n = case.grid.n_cells
     cd0, cnd0 = data.draw(fields(n)), data.draw(fields(n))
-    fast = _with_loops(_numba, lambda: case.solve(cd0, cnd0))
-    slow = _with_loops(_loops, lambda: case.solve(cd0, cnd0))
+    fast = case.solve(cd0, cnd0, backend="numba")
+    slow = case.solve(cd0, cnd0, backend="numpy")
     scale = max(np.abs(slow.cd).max(), np.abs(slow.cnd).max())
     for x, y in ((fast.cd, slow.cd), (fast.cnd, slow.cnd)):
         assert np.abs(x - y).max() <= TWIN_RTOL * scale + TINY, case

@@ -26,7 +26,7 @@ from references import memory_mode_factor, ml_mode_factor, semi_discrete
 import memdiff
 from memdiff import analysis, exact, kernels
 from memdiff.kernels import ExponentialSum, MemoryKernel
-from memdiff.quadrature import direct
+from memdiff.schemes import _checks as direct  # the work limits of direct histories
 
 TINY, HUGE = 1e-300, 1e300
 DPS = 700
@@ -545,7 +545,7 @@ def test_direct_history_warns_in_the_middle_band(monkeypatch):
     """Between WARN_DIRECT_WORK and MAX_DIRECT_WORK a direct history runs, with a RuntimeWarning
     that gives the estimate and the faster scheme; pointed at the caller (levels lowered here to
     keep the run small: 400 steps x 20 cells = 1.6e6 multiply-adds)."""
-    monkeypatch.setattr(direct, "WARN_DIRECT_WORK", 1e6)
+    monkeypatch.setattr(direct, "WARN_DIRECT_WORK", 1e6)  # read at call time
     with pytest.warns(RuntimeWarning, match=r"scheme 'l1' with 400 steps on 20 cells .* about 1.6e\+06 multiply-adds.*scheme='soe'") as rec:
         memdiff.solve(kernels.PowerLaw(1.0, 0.5), GRID, C0, t_final=1.0, dt=1.0 / 400, scheme="l1")
     assert rec[0].filename == __file__
