@@ -26,6 +26,10 @@ from numba import njit
 
 OK = -1
 
+#: the loops let LLVM fuse a*b + c into one rounding (fused multiply-add) and nothing else: no
+#: reassociation, so a loop's result depends on its inputs alone, bit for bit, run after run
+FMA = {"contract"}
+
 
 @njit(cache=True)
 def tridiag_factor(off, n, dz):
@@ -54,12 +58,28 @@ def tridiag_factor(off, n, dz):
 
 @njit(cache=True, inline="always")
 def _solve(rhs, cp, inv, lower, x):
-    n = rhs.size
-    x[0] = rhs[0] * inv[0]
-    for i in range(1, n):
-        x[i] = (rhs[i] - lower * x[i - 1]) * inv[i]
+    """x = (I - off L)^{-1} rhs from :func:`tridiag_factor`'s factors; ``lower`` = -off/dz².
+
+    The one Thomas algorithm of every loop (:func:`_sweeps` after scaling by the pivots)."""
+    for i in range(rhs.size):
+        x[i] = rhs[i] * inv[i]
+    _sweeps(x, cp, inv, lower)
+
+
+@njit(cache=True, inline="always")
+def _sweeps(x, cp, inv, lower):
+    """The two sweeps of the Thomas algorithm on ``x = rhs / pivot`` (in place).
+
+    The matrix is symmetric, so the forward multipliers lower/pivot_i are ``cp[i]``
+    (upper/pivot_i) except in the last row: each sweep is then one multiply-add per cell on
+    the critical path, ``x_i <- x_i - cp_i x_{i-1}``, which the loops' ``fastmath=FMA`` fuses."""
+    n = x.size
+    for i in range(1, n - 1):
+        x[i] = x[i] - cp[i] * x[i - 1]
+    if n > 1:
+        x[n - 1] = x[n - 1] - (lower * inv[n - 1]) * x[n - 2]
     for i in range(n - 2, -1, -1):
-        x[i] -= cp[i] * x[i + 1]
+        x[i] = x[i] - cp[i] * x[i + 1]
 
 
 @njit(cache=True, inline="always")
@@ -77,6 +97,16 @@ def _divergence(h, dz, rhs):
         right = h[i] if i < n - 1 else 0.0
         rhs[i] = (right - left) / dz
         left = right
+
+
+@njit(cache=True, inline="always")
+def _divergence_times(h, inv_dz, rhs):
+    """rhs = (h_{i+1/2} - h_{i-1/2}) * inv_dz with zero flux at the walls."""
+    n = rhs.size
+    rhs[0] = h[0] * inv_dz
+    for i in range(1, n - 1):
+        rhs[i] = (h[i] - h[i - 1]) * inv_dz
+    rhs[n - 1] = (0.0 - h[n - 2]) * inv_dz
 
 
 @njit(cache=True, inline="always")
@@ -135,7 +165,7 @@ def exponential_phi(rates, dt):
     return phi0, phi1
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FMA)
 def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):
     """Steps n0+1 .. n1 on the step times ``t`` of
     ``c^n - c^{n-1} = lag_n (c^{n-1} - c^{n-2}) - w_n div q^n + w_n s^n`` with
@@ -152,7 +182,8 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, wei
     """
     n = c.size
     M = weights.size
-    y = np.empty(n)
+    h = np.empty(n - 1)
+    g = np.empty(n - 1)
     decay = np.empty(M)
     phi0 = np.empty(M)
     phi1 = np.empty(M)
@@ -189,42 +220,46 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, wei
             inv[:] = invf
             lower = -off * inv_dz * inv_dz
             last_tau, last_w = tau, w
-        left = 0.0
-        for i in range(n):
-            if i < n - 1:
-                acc = 0.0
-                for m in range(M):
-                    acc += weights[m] * (decay[m] * H[m, i] + phi1[m] * g_prev[i])
-                right = w * acc + off * g_prev[i]
-            else:
-                right = 0.0
-            rr = lag * delta_prev[i] + (right - left) * inv_dz
-            if has_source:
-                rr += w * source[step - n0, i]
-            left = right
-            if i == 0:
-                y[i] = rr * inv[i]
-            else:
-                y[i] = (rr - lower * y[i - 1]) * inv[i]
+        # the history flux on the faces, h = w sum_m w_m (e^{-a_m tau} H_m + phi1_m g^{n-1}) + off g^{n-1};
+        # node-outer, face-inner sweeps along memory (H is (M, n-1) in C order)
+        for f in range(n - 1):
+            h[f] = 0.0
+        for m in range(M):
+            wm, dm, pm = weights[m], decay[m], phi1[m]
+            Hm = H[m]
+            for f in range(n - 1):
+                h[f] += wm * (dm * Hm[f] + pm * g_prev[f])
+        # the right-hand side lag delta^{n-1} + div(h) + w s^n, divided by the pivots: _sweeps finishes the solve
+        for f in range(n - 1):
+            h[f] = w * h[f] + off * g_prev[f]
+        delta_prev[0] = (lag * delta_prev[0] + h[0] * inv_dz) * inv[0]
+        for i in range(1, n - 1):
+            delta_prev[i] = (lag * delta_prev[i] + (h[i] - h[i - 1]) * inv_dz) * inv[i]
+        delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - h[n - 2]) * inv_dz) * inv[n - 1]
+        if has_source:
+            for i in range(n):
+                delta_prev[i] += w * source[step - n0, i] * inv[i]
+        _sweeps(delta_prev, cp, inv, lower)
+        c[0] += delta_prev[0]
+        for f in range(n - 1):
+            c[f + 1] += delta_prev[f + 1]
+            g[f] = (c[f + 1] - c[f]) * inv_dz
+        for m in range(M):
+            dm, p1, p0 = decay[m], phi1[m], phi0[m]
+            Hm = H[m]
+            for f in range(n - 1):
+                Hm[f] = dm * Hm[f] + p1 * g_prev[f] + p0 * g[f]
         total = 0.0
-        d_next = 0.0
-        for i in range(n - 1, -1, -1):
-            d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
-            delta_prev[i] = d
-            c[i] += d
-            total += c[i]
-            d_next = d
-            if i < n - 1:
-                g = (c[i + 1] - c[i]) * inv_dz
-                for m in range(M):
-                    H[m, i] = decay[m] * H[m, i] + phi1[m] * g_prev[i] + phi0[m] * g
-                g_prev[i] = g
+        for f in range(n - 1):
+            g_prev[f] = g[f]
+            total += c[f]
+        total += c[n - 1]
         if not np.isfinite(total):
             return step + 1
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FMA)
 def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     """Steps n0+1 .. n1 of ``delta^m = lag delta^{m-1} + div(H^m + off g^{m-1})`` (solved
     with ``I - off L``) and the direct-sum history ``H^m = sum_{j=1}^{m-1} W_j g^{m-j} + s_m g^0``.
@@ -266,40 +301,31 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
 
 
 @njit(cache=True, inline="always")
-def _flux_step(c, g_prev, hist, off, dz, cp, inv, source, row, flux):
+def _flux_step(c, g_prev, hist, off, dz, cp, inv, source, row, flux, rhs, delta):
     """One step of ``delta = div F + S``, ``F = off g^new - hist`` (the flux-form L1 family):
-    forward elimination of ``(I - off L) delta = div(off g_prev - hist) + S``, then
-    back-substitution that updates ``c``, ``g_prev`` and writes ``flux``. Returns sum(c)."""
+    ``(I - off L) delta = div(off g_prev - hist) + S`` by :func:`_solve`, then ``c``, ``g_prev``
+    and ``flux`` updated. ``rhs`` and ``delta`` are (n,) work arrays. Returns sum(c)."""
     n = c.size
     inv_dz = 1.0 / dz
-    lower = -off * inv_dz * inv_dz
-    y = np.empty(n)
-    left = 0.0
-    for i in range(n):
-        right = off * g_prev[i] - hist[i] if i < n - 1 else 0.0
-        r = (right - left) * inv_dz
-        if row >= 0:
-            r += source[row, i]
-        left = right
-        if i == 0:
-            y[i] = r * inv[i]
-        else:
-            y[i] = (r - lower * y[i - 1]) * inv[i]
+    for f in range(n - 1):
+        flux[f] = off * g_prev[f] - hist[f]
+    _divergence_times(flux, inv_dz, rhs)
+    if row >= 0:
+        for i in range(n):
+            rhs[i] += source[row, i]
+    _solve(rhs, cp, inv, -off * inv_dz * inv_dz, delta)
     total = 0.0
-    d_next = 0.0
-    for i in range(n - 1, -1, -1):
-        d = y[i] - cp[i] * d_next if i < n - 1 else y[i]
-        c[i] += d
+    for i in range(n):
+        c[i] += delta[i]
         total += c[i]
-        d_next = d
-        if i < n - 1:
-            g = (c[i + 1] - c[i]) * inv_dz
-            flux[i] = off * g - hist[i]
-            g_prev[i] = g
+    for f in range(n - 1):
+        g = (c[f + 1] - c[f]) * inv_dz
+        flux[f] = off * g - hist[f]
+        g_prev[f] = g
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FMA)
 def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
     """Steps n0+1 .. n1 on the step times ``t`` of the fast L1 scheme in flux form:
 
@@ -315,6 +341,8 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     M = weights.size
     hist = np.empty(n - 1)
     flux = np.empty(n - 1)
+    rhs = np.empty(n)
+    delta = np.empty(n)
     decay = np.empty(M)
     gain = np.empty(M)
     cp = np.empty(n)
@@ -347,7 +375,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
                 hist[i] += wd * Um[i]
         for i in range(n - 1):
             hist[i] *= scale
-        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux)
+        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux, rhs, delta)
         for m in range(M):
             dm = decay[m]
             gm = gain[m]
@@ -359,7 +387,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     return OK
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FMA)
 def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
     """Steps n0+1 .. n1 of the L1 scheme on arbitrary step times ``t``, in flux form:
 
@@ -370,6 +398,8 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
     """
     n = c.size
     hist = np.empty(n - 1)
+    rhs = np.empty(n)
+    delta = np.empty(n)
     g2a = math.gamma(2.0 - alpha)
     b = 1.0 - alpha
     for step in range(n0, n1):
@@ -387,7 +417,7 @@ def run_l1_graded(c, g_prev, Fh, n0, n1, dz, t, alpha, D_alpha, source):
             a = u**b * math.expm1(b * math.log1p(h / u)) / (g2a * h) / ann
             for f in range(n - 1):
                 hist[f] += a * Fh[k, f]
-        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, Fh[m_])
+        total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, Fh[m_], rhs, delta)
         if not np.isfinite(total):
             return m_
     return OK
@@ -425,7 +455,7 @@ def _two_species_stage(cd, cnd, scale, c0, wd, wn, dz, pD, beta, kappa, inv_sigm
         cnd[i] += dn[i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FMA)
 def run_two_species(cd, cnd, n0, n1, dz, dt, D, k, beta):
     """Steps n0+1 .. n1 (each of length dt) of Eq. (1) (``react_diff``) by TR-BDF2 on the
     coupled system u' = M u, u = (c_d, c_nd), M = [[D L - k, k beta], [k, -k beta]].
