@@ -34,8 +34,21 @@ def _divergence(h):
     return np.diff(np.concatenate([[0.0], h, [0.0]]))
 
 
-def tridiag_factor(off, n, dz):  # noqa: D103 - the twin keeps the banded matrix instead
-    return _banded(off, n, dz), None
+def tridiag_factor(off, n, dz):
+    """``(cp, inv)`` of ``I - off L`` as the compiled loop returns them: ``inv`` the reciprocal
+    pivots and ``cp = upper / pivot`` (0 in the last row), from the textbook recurrence
+    ``pivot_i = diag_i - r² / pivot_{i-1}`` (the compiled version forms the pivots without its
+    cancellation). The twin loops themselves solve with ``solve_banded`` and do not use them."""
+    ab = _banded(off, n, dz)
+    upper, diag = ab[0, 1:], ab[1]
+    pivot = np.empty(n)
+    pivot[0] = diag[0]
+    for i in range(1, n):
+        pivot[i] = diag[i] - upper[i - 1] ** 2 / pivot[i - 1]
+    inv = 1.0 / pivot
+    cp = np.zeros(n)
+    cp[:-1] = upper * inv[:-1]
+    return cp, inv
 
 
 def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):

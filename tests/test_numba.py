@@ -199,3 +199,23 @@ def test_grid_eigenvalues_are_those_of_the_discrete_laplacian():
     v = np.cos(np.pi * g.z / g.L)  # k = 2 mode
     np.testing.assert_allclose(-L @ v, g.laplacian_eigenvalues()[2] * v, rtol=1e-12, atol=1e-12)
     assert g.edges[0] == -2.5 and g.edges[-1] == 2.5 and np.allclose(np.diff(g.edges), dz)
+
+
+def test_twins_have_the_signatures_of_the_compiled_loops():
+    """Every public function of memdiff._numba has a NumPy twin in memdiff._loops with the same
+    parameters (and nothing public is only in one of them); tridiag_factor's twin returns the
+    same factors, from the textbook recurrence (the compiled one avoids its cancellation)."""
+    import inspect
+
+    def public(module):
+        return {n: f for n, f in vars(module).items()
+                if callable(f) and not n.startswith("_") and getattr(f, "__module__", "").startswith("memdiff.")}
+
+    fast, slow = public(_numba), public(_loops)
+    assert sorted(fast) == sorted(slow)
+    for name, f in fast.items():
+        params = list(inspect.signature(getattr(f, "py_func", f)).parameters)
+        assert params == list(inspect.signature(slow[name]).parameters), name
+    for off, n in ((0.3, 7), (1e-3, 2), (50.0, 40)):
+        for a, b in zip(_numba.tridiag_factor(off, n, 0.1), _loops.tridiag_factor(off, n, 0.1)):
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
