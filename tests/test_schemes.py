@@ -124,9 +124,10 @@ def test_register_refuses_what_is_not_a_scheme_and_duplicates(backward_euler):
 
     with pytest.raises(TypeError, match=r"^scheme Abstract is abstract: it must define advance, state_shapes, supports"):
         schemes.register(Abstract)
+    assert schemes.register(BackwardEuler) is BackwardEuler  # the same class again: nothing changes
     with pytest.raises(ValueError, match=r"^a scheme named 'backward_euler_test' is already registered \(BackwardEuler\); "
                                          r"pass replace=True"):
-        schemes.register(BackwardEuler)
+        schemes.register(type("Another", (BackwardEuler,), {}))
     with pytest.raises(ValueError, match=r"^a scheme named 'l1' is already registered \(L1Scheme\)"):
         schemes.register(type("L1Copy", (BackwardEuler,), {"name": "l1"}))
     assert schemes.register(BackwardEuler, replace=True) is BackwardEuler
@@ -240,3 +241,33 @@ def test_backends_are_chosen_by_argument():
     np.testing.assert_allclose(fast.c, slow.c, rtol=1e-12, atol=1e-14)
     with pytest.raises(ValueError, match=r"^backend must be one of 'numba', 'numpy', got 'cuda'"):
         memdiff.solve(kern, GRID, C0, t_final=0.05, dt=0.005, backend="cuda")
+
+
+def test_the_recipes_of_docs_architecture_run():
+    """The "add a scheme" and "add a kernel" recipes, as printed, give a working scheme and kernel:
+    backward Euler first order against the matrix exponential, Maxwell's MSD against quadrature."""
+    import re
+    from pathlib import Path
+
+    from scipy.integrate import quad
+
+    text = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 2
+    scope: dict = {}
+    try:
+        exec(compile(blocks[0], "backward_euler.py", "exec"), scope)
+        tg = TimeGrid.graded(0.5, 40, 2.0)
+        sol = memdiff.solve(kernels.Fickian(0.3), GRID, C0, time_grid=tg, scheme="backward_euler")
+        assert np.abs(sol.c[-1] - semi_discrete(0.3, GRID, C0, 0.5)).max() < 2e-2
+        exec(compile(blocks[1], "maxwell.py", "exec"), scope)
+        k = kernels.get("maxwell", D=1.0, tau=0.1)
+        assert set(schemes.available(k)) == {"exponential", "product"}
+        t = 0.7
+        ref = 2 * t + 2 * quad(lambda s: (t - s) * float(k.regular(np.array(s))), 0, t, epsrel=1e-12)[0]
+        assert memdiff.analysis.msd_kernel(k, np.array([t]))[0] == pytest.approx(ref, rel=1e-10)
+    finally:
+        if "backward_euler" in schemes.available():
+            schemes.unregister("backward_euler")
+        if "maxwell" in kernels.available():
+            kernels.unregister("maxwell")

@@ -69,7 +69,8 @@ def register(rule: type[ConvolutionRule], *, replace: bool = False) -> type[Conv
     The rule then runs as a scheme (:mod:`memdiff.schemes`): a :class:`DirectPlan` on uniform
     step times only, an :class:`ExponentialPlan` on any step times if the rule sets
     ``graded = True``. Refuses (``TypeError``) anything but a concrete ConvolutionRule subclass
-    with a string name, and (``ValueError``) a name already taken, unless ``replace=True``."""
+    with a string name, and (``ValueError``) a name already taken by another class, unless
+    ``replace=True``."""
     if not (isinstance(rule, type) and issubclass(rule, ConvolutionRule)):
         raise TypeError(f"rule must be a subclass of memdiff.quadrature.ConvolutionRule, got {rule!r}")
     if getattr(rule, "__abstractmethods__", None):
@@ -77,7 +78,7 @@ def register(rule: type[ConvolutionRule], *, replace: bool = False) -> type[Conv
     name = getattr(rule, "name", None)
     if not isinstance(name, str) or not name.isidentifier():
         raise TypeError(f"rule {rule.__name__} needs a class attribute name, an identifier string, got {name!r}")
-    if name in _RULES and not replace:
+    if name in _RULES and _RULES[name] is not rule and not replace:
         raise ValueError(f"a rule named {name!r} is already registered ({_RULES[name].__name__}); "
                          "pass replace=True to replace it")
     _RULES[name] = rule

@@ -42,7 +42,7 @@ def register(scheme: type[Scheme], *, replace: bool = False) -> type[Scheme]:
     """Register a :class:`Scheme` subclass under ``scheme.name``; returns it (usable as a decorator).
 
     Refuses (``TypeError``) anything but a concrete Scheme subclass with a string name, and
-    (``ValueError``) a name already taken, unless ``replace=True``."""
+    (``ValueError``) a name already taken by another class, unless ``replace=True``."""
     if not (isinstance(scheme, type) and issubclass(scheme, Scheme)):
         raise TypeError(f"scheme must be a subclass of memdiff.schemes.Scheme, got {scheme!r}")
     if getattr(scheme, "__abstractmethods__", None):
@@ -53,6 +53,8 @@ def register(scheme: type[Scheme], *, replace: bool = False) -> type[Scheme]:
     if not isinstance(scheme.graded, bool):
         raise TypeError(f"scheme {name!r}: graded must be True or False, got {scheme.graded!r}")
     own_rule = name in quadrature.available() and getattr(scheme, "rule", None) is quadrature.get(name)
+    if _SCHEMES.get(name) is scheme:
+        return scheme  # registering the same class again changes nothing
     if (name in _SCHEMES or (name in quadrature.available() and not own_rule)) and not replace:
         raise ValueError(f"a scheme named {name!r} is already registered ({get(name).__name__}); "
                          "pass replace=True to replace it")
