@@ -339,52 +339,90 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     """
     n = c.size
     M = weights.size
+    if n1 <= n0:
+        return OK
     hist = np.empty(n - 1)
     flux = np.empty(n - 1)
     rhs = np.empty(n)
     delta = np.empty(n)
     decay = np.empty(M)
     gain = np.empty(M)
+    decay_next = np.empty(M)
+    gain_next = np.empty(M)
     cp = np.empty(n)
     inv = np.empty(n)
     g2a = math.gamma(2.0 - alpha)
     last_tau = -1.0
     off = 0.0
     scale = 0.0
+    # Within a chunk U holds V = e^{-s_m tau_n} U_m, the history already decayed over the coming
+    # step, and hist its sum: one sweep over U per step then does both the update of step n and
+    # the history of step n+1, V <- e^{-s tau_{n+1}} (V + gain_n F^n), hist += w V. At the ends of
+    # a chunk U is the undecayed history, as saved in checkpoints; the first step of a chunk
+    # decays it (V = e^{-s tau} U, the same rounding as inside a chunk) and the last one does not,
+    # so chunking does not change a bit. Sweeps are node-outer, face-inner, along memory.
+    tau = t[n0 + 1] - t[n0]
+    _soe_decay(rates, tau, decay, gain)
+    for i in range(n - 1):
+        hist[i] = 0.0
+    for m in range(M):
+        dm = decay[m]
+        wm = weights[m]
+        Um = U[m]
+        for i in range(n - 1):
+            v = dm * Um[i]
+            Um[i] = v
+            hist[i] += wm * v
     for step in range(n0, n1):
         tau = t[step + 1] - t[step]
         if tau != last_tau:
             scale = g2a * tau**alpha
             off = scale * D_alpha
-            for m in range(M):
-                u = rates[m] * tau
-                decay[m] = np.exp(-u)
-                gain[m] = -np.expm1(-u) / u if u > 1e-12 else 1.0 - 0.5 * u
             cpf, invf = tridiag_factor(off, n, dz)
             cp[:] = cpf
             inv[:] = invf
             last_tau = tau
-        # m outer, faces inner: U is (M, n-1) in C order, so both sweeps run along memory. Each
-        # face still sums its nodes in the order m = 0, 1, ..., so the result is the same to the bit.
-        for i in range(n - 1):
-            hist[i] = 0.0
-        for m in range(M):
-            wd = weights[m] * decay[m]
-            Um = U[m]
-            for i in range(n - 1):
-                hist[i] += wd * Um[i]
         for i in range(n - 1):
             hist[i] *= scale
         total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux, rhs, delta)
-        for m in range(M):
-            dm = decay[m]
-            gm = gain[m]
-            Um = U[m]
+        if step == n1 - 1:
+            for m in range(M):
+                gm = gain[m]
+                Um = U[m]
+                for i in range(n - 1):
+                    Um[i] = Um[i] + gm * flux[i]
+        else:
+            tau_next = t[step + 2] - t[step + 1]
+            if tau_next == tau:
+                decay_next[:] = decay
+                gain_next[:] = gain
+            else:
+                _soe_decay(rates, tau_next, decay_next, gain_next)
             for i in range(n - 1):
-                Um[i] = dm * Um[i] + gm * flux[i]
+                hist[i] = 0.0
+            for m in range(M):
+                dn = decay_next[m]
+                gm = gain[m]
+                wm = weights[m]
+                Um = U[m]
+                for i in range(n - 1):
+                    v = dn * (Um[i] + gm * flux[i])
+                    Um[i] = v
+                    hist[i] += wm * v
+            decay[:] = decay_next
+            gain[:] = gain_next
         if not np.isfinite(total):
             return step + 1
     return OK
+
+
+@njit(cache=True, inline="always")
+def _soe_decay(rates, tau, decay, gain):
+    """``decay = e^{-s tau}`` and ``gain = (1 - e^{-s tau})/(s tau)`` of every node (in place)."""
+    for m in range(rates.size):
+        u = rates[m] * tau
+        decay[m] = np.exp(-u)
+        gain[m] = -np.expm1(-u) / u if u > 1e-12 else 1.0 - 0.5 * u
 
 
 @njit(cache=True, fastmath=FMA)
