@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 #: where Linux (>= 4.7) reports a process's umask without changing it
-_PROC_STATUS = "/proc/self/status"
+PROC_STATUS = "/proc/self/status"
 _umask_at_import: int | None = None
 
 
@@ -23,7 +23,7 @@ def _umask() -> int:
     """
     global _umask_at_import
     try:
-        with open(_PROC_STATUS) as f:
+        with open(PROC_STATUS) as f:
             for line in f:
                 if line.startswith("Umask:"):
                     return int(line.split()[1], 8)

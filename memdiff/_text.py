@@ -5,7 +5,17 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["plain_text"]
+__all__ = ["one_line", "plain_text"]
+
+
+def one_line(text) -> str:
+    """A message as one line: a multi-line message (scipy's, numpy's) is joined, not cut (a cut
+    one can end inside a parenthesis).
+
+    >>> one_line("a (b\\n  c) d\\n")
+    'a (b c) d'
+    """
+    return " ".join(str(text).split())
 
 
 #: Greek letters in docstrings, spelled out (the listing is ASCII, whatever the terminal's encoding)

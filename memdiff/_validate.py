@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +24,8 @@ __all__ = [
     "real_array",
     "nonnegative_array",
     "boolean",
+    "nonnegative_times",
+    "existing_folder",
 ]
 
 
@@ -97,6 +100,57 @@ def nonnegative_array(name: str, value) -> np.ndarray:
     if np.any(arr < 0):
         raise ValueError(f"{name} must be >= 0, got {float(arr[arr < 0].ravel()[0])!r} in it")
     return arr
+
+
+def nonnegative_times(name: str, t, *, ndim: tuple[int, ...] = (0, 1), increasing: str | None = None) -> np.ndarray:
+    """Times: a float64 array (as :func:`real_array`, not copied) of finite entries ``>= 0``.
+
+    ``ndim`` restricts the dimensions allowed; ``increasing`` is None (any order),
+    ``"strictly"`` or ``"weakly"`` (non-decreasing). A message names ``name`` and the first
+    bad entry, e.g. ``"t must be >= 0, got -0.5 in it"`` or
+    ``"t must be strictly increasing, got t[1] = 2.0 >= t[2] = 1.0"``.
+
+    >>> nonnegative_times("t", [0.0, 1.0, 1.0], increasing="weakly")
+    array([0., 1., 1.])
+    >>> nonnegative_times("T", -0.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: T must be >= 0, got -0.5
+    """
+    if increasing not in (None, "strictly", "weakly"):
+        raise ValueError(f"increasing must be None, 'strictly' or 'weakly', got {increasing!r}")
+    arr = real_array(name, t, ndim=ndim)
+    negative = arr < 0
+    if np.any(negative):
+        where = " in it" if arr.ndim else ""
+        raise ValueError(f"{name} must be >= 0, got {float(arr[negative].ravel()[0])!r}{where}")
+    if increasing is not None and arr.ndim == 1:
+        steps = np.diff(arr)
+        bad = steps <= 0 if increasing == "strictly" else steps < 0
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            words, op = ("strictly increasing", ">=") if increasing == "strictly" else ("non-decreasing", ">")
+            raise ValueError(f"{name} must be {words}, got {name}[{i}] = {float(arr[i])!r} {op} "
+                             f"{name}[{i + 1}] = {float(arr[i + 1])!r}")
+    return arr
+
+
+def existing_folder(name: str, path):
+    """The folder that holds (or will hold) the file ``path``, as a :class:`pathlib.Path`
+    (``.`` for a bare file name); a ValueError naming ``name`` if that folder does not exist.
+
+    >>> str(existing_folder("out", "results.nc"))
+    '.'
+    >>> existing_folder("out", "/no/such/folder/results.nc")
+    Traceback (most recent call last):
+    ...
+    ValueError: out: the folder '/no/such/folder' does not exist
+    """
+    parent = Path(path).parent
+    folder = parent if str(parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"{name}: the folder {str(folder)!r} does not exist")
+    return folder
 
 
 def boolean(name: str, value) -> bool:

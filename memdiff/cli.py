@@ -14,7 +14,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from ._text import plain_text
+from ._text import one_line, plain_text
 from ._version import __version__
 
 __all__ = ["main", "build_parser"]
@@ -149,9 +149,9 @@ def _check_out(out: Path) -> None:
     """Up front, not after the solve: the folder exists and ``out`` is not a directory."""
     if out.is_dir():
         raise ValueError(f"--out: {str(out)!r} is a directory; give a file name")
-    folder = out.parent if str(out.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"--out: the folder {str(folder)!r} does not exist")
+    from . import _validate
+
+    _validate.existing_folder("--out", out)
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -303,7 +303,7 @@ def _cmd_msd(args: argparse.Namespace) -> int:
                 f"gamma = {fit.exponent:.4f} +- {fit.stderr:.4f}, prefactor {fit.prefactor:.6g}, {fit.n_points} points")
         print(("# " if args.csv else "") + line)
     for message in warned:
-        print(f"memdiff msd: warning: {_one_line(message)}", file=sys.stderr)
+        print(f"memdiff msd: warning: {one_line(message)}", file=sys.stderr)
     return 0
 
 
@@ -393,12 +393,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _one_line(text) -> str:
-    """A message as one line: a multi-line message (scipy's, numpy's) is joined, not cut (a cut
-    one can end inside a parenthesis)."""
-    return " ".join(str(text).split())
-
-
 def _failure(exc: BaseException) -> tuple[int, str] | None:
     """Exit code and message for an exception the command line reports in one line, else None."""
     # only a command that solved can raise these, and it has imported them: no numba otherwise
@@ -428,7 +422,7 @@ def main(argv: list[str] | None = None) -> int:
         if failure is None:
             raise
         code, message = failure
-        print(f"memdiff {args.command}: {_one_line(message)}", file=sys.stderr)
+        print(f"memdiff {args.command}: {one_line(message)}", file=sys.stderr)
         return code
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _validate
 from ._filecheck import Fields, quote
 from ._files import atomic_write
 from ._version import __version__
@@ -28,7 +29,8 @@ FORMAT = "memdiff-solution-1"
 _ENGINE = "scipy"
 
 
-def _xarray():
+def xarray_module():
+    """The ``xarray`` module, or an ImportError saying how to install it."""
     try:
         import xarray
     except ImportError:  # pragma: no cover - the io extra is part of the test extra
@@ -40,7 +42,7 @@ def to_xarray(sol: Solution):
     """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
     from .kernels import name_of
 
-    xr = _xarray()
+    xr = xarray_module()
     kernel = sol.kernel
     name = name_of(kernel)
     tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
@@ -80,9 +82,7 @@ def save(sol: Solution, path) -> Path:
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"path must be a file name, got the directory {str(path)!r}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"path: the folder {str(folder)!r} does not exist")
+    _validate.existing_folder("path", path)
     ds = to_xarray(sol)
     atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine=_ENGINE, format="NETCDF3_64BIT"),
                  what="path", previous="previous file")
@@ -126,7 +126,7 @@ def load(path) -> Solution:
     """
     path = Path(path)
     _check_signature(path)
-    xr = _xarray()
+    xr = xarray_module()
     try:
         with xr.open_dataset(path, engine=_ENGINE, mask_and_scale=False, decode_times=False) as ds:
             ds.load()

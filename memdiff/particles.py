@@ -331,13 +331,7 @@ def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) 
 
 
 def _times(t) -> np.ndarray:
-    t = np.atleast_1d(_validate.real_array("t", t, ndim=(0, 1))).copy()
-    if np.any(t < 0):
-        raise ValueError(f"t must be >= 0, got {float(t[t < 0][0])!r} in it")
-    if np.any(np.diff(t) < 0):
-        i = int(np.flatnonzero(np.diff(t) < 0)[0])
-        raise ValueError(f"t must be non-decreasing, got {t[i]!r} before {t[i + 1]!r}")
-    return t
+    return np.atleast_1d(_validate.nonnegative_times("t", t, increasing="weakly")).copy()
 
 
 def _half_length(L) -> float:

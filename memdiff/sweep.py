@@ -117,9 +117,9 @@ def sweep(spec: Callable, grid: Mapping, *, executor=None, progress: bool = Fals
         One dimension per swept parameter (in ``grid`` order) plus the outputs' own
         dimensions; ``failed`` marks failed points and ``attrs["failures"]`` lists them.
     """
-    from .io import _xarray
+    from .io import xarray_module
 
-    xr = _xarray()
+    xr = xarray_module()
     if not callable(spec):
         raise TypeError(f"spec must be a SolveSpec or a callable, got {spec!r}")
     if not isinstance(grid, Mapping) or not grid:

@@ -453,9 +453,9 @@ def test_every_error_line_is_balanced(tmp_path):
         r = run_here(*args, cwd=tmp_path)
         line = _one_error_line(r)
         assert re.match(r"memdiff( \w+)?: error: ", line) and _balanced(line), line
-    from memdiff.cli import _one_line
+    from memdiff._text import one_line
 
-    assert _one_line("a (b\n  c) d\n") == "a (b c) d"
+    assert one_line("a (b\n  c) d\n") == "a (b c) d"
 
 
 def test_solve_says_which_scheme_ran(tmp_path):

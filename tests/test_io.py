@@ -127,7 +127,7 @@ import numpy as np
 import memdiff
 from memdiff import _files, kernels
 if sys.argv[1] == "fallback":
-    _files._PROC_STATUS = "/nonexistent/status"  # as on a system without /proc
+    _files.PROC_STATUS = "/nonexistent/status"  # as on a system without /proc
 grid = memdiff.Grid(8)
 for umask in sys.argv[2:]:
     os.umask(int(umask, 8))

@@ -64,7 +64,7 @@ def test_bad_parameters(factory, name):
         factory()
 
 
-def test_register_user_kernel():
+def test_register_user_kernel(kernel_registry):
     @dataclass(frozen=True, repr=False)
     class Stretched(MemoryKernel):
         name = "test_stretched"
@@ -84,6 +84,9 @@ def test_register_user_kernel():
         kernels.register(type("Other", (Stretched,), {"name": "test_stretched"}))
     with pytest.raises(TypeError, match="only MemoryKernel subclasses"):
         kernels.register(dict)
+    assert kernels.unregister("test_stretched") is Stretched and "test_stretched" not in kernels.available()
+    with pytest.raises(ValueError, match=r"^no kernel named 'test_stretched' is registered; registered: .*\bfickian\b"):
+        kernels.unregister("test_stretched")
 
 
 def test_entry_point_discovery(tmp_path):
@@ -147,7 +150,7 @@ def test_get_names_the_parameters_when_one_is_missing_or_unknown():
     assert kernels.registry.parameter_names(kernels.Jeffreys) == ("D", "k", "beta")
 
 
-def test_get_respects_defaults_and_var_keywords():
+def test_get_respects_defaults_and_var_keywords(kernel_registry):
     @dataclass(frozen=True, repr=False)
     class WithDefault(MemoryKernel):
         D: float
@@ -165,10 +168,7 @@ def test_get_respects_defaults_and_var_keywords():
 
     kernels.register(WithDefault, name="test_with_default", replace=True)
     kernels.register(AnyParams, name="test_any_params", replace=True)
-    try:
-        assert kernels.get("test_with_default", D=2.0).tau == 1.0
-        with pytest.raises(TypeError, match=r"^kernel 'test_with_default' needs parameters D, tau; missing: D$"):
-            kernels.get("test_with_default", tau=2.0)
-        assert kernels.get("test_any_params", x=1.0).given == {"x": 1.0}
-    finally:
-        del kernels.registry._REGISTRY["test_with_default"], kernels.registry._REGISTRY["test_any_params"]
+    assert kernels.get("test_with_default", D=2.0).tau == 1.0
+    with pytest.raises(TypeError, match=r"^kernel 'test_with_default' needs parameters D, tau; missing: D$"):
+        kernels.get("test_with_default", tau=2.0)
+    assert kernels.get("test_any_params", x=1.0).given == {"x": 1.0}

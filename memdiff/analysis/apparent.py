@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from .. import _validate
-from .scaling import PowerLawFit, _loglog_fit, _times, msd_kernel
+from .scaling import PowerLawFit, fit_spreading, msd_kernel
 
 __all__ = ["apparent_exponent", "spreading_tumbler"]
 
@@ -99,7 +99,7 @@ def spreading_tumbler(kernel, t, *, L) -> np.ndarray:
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a MemoryKernel, got {kernel!r}")
     L = _validate.positive("L", L)
-    t = _times(t)
+    t = _validate.nonnegative_times("t", t)
     flat = np.atleast_1d(t).ravel()
     out = msd_kernel(kernel, flat)
     pos = out > _FAR_WALLS * L**2
@@ -143,4 +143,5 @@ def apparent_exponent(kernel, t1, t2, *, L=None, n_points=50) -> PowerLawFit:
     s = msd_kernel(kernel, t) if L is None else spreading_tumbler(kernel, t, L=L)
     if np.any(s <= 0):
         raise ValueError(f"the kernel's spreading is not positive on [{t1:g}, {t2:g}]; no power law can be fitted")
-    return _loglog_fit(t, s, np.ones(t.size, dtype=bool), t1, t2, "spreading", "log-time")
+    # every sample lies in [t1, t2] (geomspace hits both ends exactly): the fit of fit_spreading, no warning asked for
+    return fit_spreading(t, s, t_min=t1, t_max=t2)

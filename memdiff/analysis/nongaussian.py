@@ -36,27 +36,12 @@ import numpy as np
 from scipy import special
 
 from .. import _validate
-from ..quadrature import exponential_phi
-from .scaling import _E1, _rate_times
+from ._closed import E1, FH, rate_times
 
 __all__ = ["SPECIES", "alpha2_ctrw", "alpha2_fractional", "alpha2_two_state", "msd_two_state"]
 
 #: grains seen in this state at the observation time
 SPECIES = ("all", "mobile", "frozen")
-
-
-def _times(t):
-    t = _validate.real_array("t", t, ndim=(0, 1))
-    if np.any(t < 0):
-        raise ValueError(f"t must be >= 0, got {float(t[t < 0].ravel()[0])!r}")
-    return t
-
-
-def _FH(x):
-    """F(x) and H(x) of the module docstring: the one-step exponential weights
-    :func:`memdiff.quadrature.exponential_phi` at unit step (Taylor series for small x;
-    finite for every x >= 0, inf included)."""
-    return exponential_phi(np.asarray(x, dtype=float), 1.0)
 
 
 def _series(x, coefficients):
@@ -97,14 +82,14 @@ def _occupation(t, k, beta, species):
     beta = _validate.positive("beta", beta)
     if species not in SPECIES:
         raise ValueError(f"species must be one of {', '.join(map(repr, SPECIES))}, got {species!r}")
-    t = _times(t)
+    t = _validate.nonnegative_times("t", t)
     p = beta / (1.0 + beta)
     q = 1.0 / (1.0 + beta)
-    x = _rate_times(k * (1.0 + beta), t)
+    x = rate_times(k * (1.0 + beta), t)
     if species == "all":
         m1 = np.full(x.shape, p)
     elif species == "mobile":
-        m1 = p + q * _E1(x)
+        m1 = p + q * E1(x)
     else:
         m1 = p * _one_minus_E1(x)
     return t, x, m1
@@ -133,14 +118,14 @@ def alpha2_two_state(t, *, k, beta, species="all") -> np.ndarray:
     # Var tau / t^2 is 2pq F ("all"), 2pq G + q^2 K ("mobile"), 2pq G + p^2 K ("frozen"), with
     # G = F - H and K = 2H - E1^2 free of cancellation; times (1+beta)^2 over (E tau / t)^2:
     if species == "all":
-        F, _ = _FH(x)
+        F, _ = FH(x)
         return 2.0 * F / beta
     G, K = _G(x), _K(x)
     if species == "mobile":
         # (2 beta G + K)/(beta + E1)^2; for x > 1 scaled by x^2 (G, K ~ 1/x, 1/x^2 underflow while
         # the ratio is O(1)): [2u (Gx) + K x^2]/(u + x E1)^2, u = beta x, each factor finite
         small = x <= 1.0
-        den = beta + _E1(x)
+        den = beta + E1(x)
         low = (2.0 * beta * G + K) / den / den
         xl = np.where(small, 1.0, x)
         with np.errstate(over="ignore", divide="ignore"):
@@ -160,9 +145,9 @@ def alpha2_two_state(t, *, k, beta, species="all") -> np.ndarray:
 
 def _one_minus_E1(x):
     """:math:`1 - E_1 = xF`, accurate for small x, 1 at x = inf."""
-    F, _ = _FH(x)
+    F, _ = FH(x)
     small = np.where(x < 1.0, x, 0.0)
-    return np.where(x < 1.0, small * F, 1.0 - _E1(x))
+    return np.where(x < 1.0, small * F, 1.0 - E1(x))
 
 
 #: (k, zeta(k) (2 - 2^k)/k), k = 2 .. 70: the series of alpha2_fractional near alpha = 1 (2e <= 0.5)
@@ -188,7 +173,7 @@ def alpha2_ctrw(t, *, alpha, tau) -> np.ndarray:
     r""":math:`\alpha_2` of the Mittag-Leffler CTRW with Gaussian jumps:
     :func:`alpha2_fractional` + :math:`\Gamma(1+\alpha)(\tau/t)^\alpha` (t > 0)."""
     tau = _validate.positive("tau", tau)
-    t = _times(t)
+    t = _validate.nonnegative_times("t", t)
     a2 = alpha2_fractional(alpha)
     # (tau/t)^alpha through logs: tau/t itself overflows for tau = 1e10, t = 1e-300 at alpha < 1;
     # inf at t = 0 (and where the value itself is beyond the double range)

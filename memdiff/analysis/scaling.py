@@ -18,37 +18,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _validate
+from ._closed import E1, FH, rate_times
 
 __all__ = ["PowerLawFit", "fit_power_law", "fit_spreading", "wall_time", "local_exponent", "msd_fickian", "msd_fractional", "msd_jeffreys",
            "local_exponent_jeffreys", "msd_kernel"]
 
 
-def _rate_times(rate, t):
-    """``rate * t``: 0 at t = 0 even when ``rate`` overflowed to inf, inf where the product overflows."""
-    rate, t = np.broadcast_arrays(np.asarray(rate, dtype=float), np.asarray(t, dtype=float))
-    out = np.zeros(t.shape)
-    with np.errstate(over="ignore"):
-        np.multiply(rate, t, out=out, where=t > 0)
-    return out
-
-
-def _E1(x):
-    """:math:`(1 - e^{-x})/x` (1 at x = 0, 0 at x = inf), without cancellation."""
-    safe = np.where(x > 0, x, 1.0)
-    return np.where(x > 0, -np.expm1(-safe) / safe, 1.0)
-
-
-def _times(t):
-    t = _validate.real_array("t", t, ndim=(0, 1))
-    if np.any(t < 0):
-        raise ValueError(f"t must be >= 0, got {float(t[t < 0].ravel()[0])!r}")
-    return t
-
-
 def msd_fickian(t, *, D) -> np.ndarray:
     """:math:`2Dt`."""
     with np.errstate(over="ignore"):  # an MSD beyond the double range is inf
-        return 2.0 * _validate.positive("D", D) * _times(t)
+        return 2.0 * _validate.positive("D", D) * _validate.nonnegative_times("t", t)
 
 
 def msd_fractional(t, *, D_alpha, alpha) -> np.ndarray:
@@ -56,7 +35,7 @@ def msd_fractional(t, *, D_alpha, alpha) -> np.ndarray:
     D_alpha = _validate.positive("D_alpha", D_alpha)
     alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0, closed="right")
     with np.errstate(over="ignore", under="ignore"):  # an MSD beyond the double range is inf
-        return 2.0 * D_alpha * (_times(t) ** alpha / math.gamma(1.0 + alpha))
+        return 2.0 * D_alpha * (_validate.nonnegative_times("t", t) ** alpha / math.gamma(1.0 + alpha))
 
 
 def msd_jeffreys(t, *, D, k, beta) -> np.ndarray:
@@ -65,7 +44,7 @@ def msd_jeffreys(t, *, D, k, beta) -> np.ndarray:
     ends as :math:`2D_F t + 2(D-D_F)/a`. The MSD of all tagged grains is exactly :math:`2D_F t`."""
     D, t, x, p, q = _jeffreys_args(t, D, k, beta)
     with np.errstate(over="ignore"):  # an MSD beyond the double range is inf
-        return 2.0 * D * (t * (p + q * _E1(x)))
+        return 2.0 * D * (t * (p + q * E1(x)))
 
 
 def _jeffreys_args(t, D, k, beta):
@@ -75,8 +54,8 @@ def _jeffreys_args(t, D, k, beta):
     D = _validate.positive("D", D)
     k = _validate.positive("k", k)
     beta = _validate.positive("beta", beta)
-    t = _times(t)
-    return D, t, _rate_times(k * (1.0 + beta), t), beta / (1.0 + beta), 1.0 / (1.0 + beta)
+    t = _validate.nonnegative_times("t", t)
+    return D, t, rate_times(k * (1.0 + beta), t), beta / (1.0 + beta), 1.0 / (1.0 + beta)
 
 
 def msd_kernel(kernel, t) -> np.ndarray:
@@ -97,11 +76,10 @@ def msd_kernel(kernel, t) -> np.ndarray:
     from scipy.integrate import quad
 
     from ..kernels import Fickian, Jeffreys, MemoryKernel
-    from .nongaussian import _FH
 
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a MemoryKernel, got {kernel!r}")
-    t = _times(t)
+    t = _validate.nonnegative_times("t", t)
     if type(kernel) is Jeffreys:  # D_loc + sum w/a = D_F cancels for small beta: use the closed form
         return msd_jeffreys(t, D=kernel.D, k=kernel.k, beta=kernel.beta)
     if type(kernel) is Fickian:
@@ -113,8 +91,8 @@ def msd_kernel(kernel, t) -> np.ndarray:
     es = kernel.exponential_sum()
     if es is not None:
         # t^2 F(a t) = t phi0 with phi0 = (1 - 1/x)/a once x = a t > 700 (x may overflow to inf)
-        x = _rate_times(es.rates, np.asarray(t, dtype=float)[..., None])
-        F, _ = _FH(x)
+        x = rate_times(es.rates, np.asarray(t, dtype=float)[..., None])
+        F, _ = FH(x)
         big = x > 700.0
         a = np.where(big, es.rates, 1.0)
         tF = np.where(big, (1.0 - 1.0 / np.where(big, x, 1.0)) / a, np.asarray(t, dtype=float)[..., None] * F)
@@ -132,7 +110,7 @@ def local_exponent_jeffreys(t, *, D, k, beta) -> np.ndarray:
     r"""The exact :math:`d\ln\mathrm{MSD}/d\ln t` of :func:`msd_jeffreys`."""
     _, t, x, p, q = _jeffreys_args(t, D, k, beta)
     # t MSD'(t) / MSD(t) = (p + q e^{-x}) / (p + q E1(x)): 1 at t = 0, no 0/0 or inf/inf
-    return (p + q * np.exp(-x)) / (p + q * _E1(x))
+    return (p + q * np.exp(-x)) / (p + q * E1(x))
 
 
 def local_exponent(t, msd, *, window=5) -> np.ndarray:

@@ -25,9 +25,7 @@ def prepare(Z, T, n_terms, ell=None):
     if np.any(np.abs(Z) > 1.0):
         bad = float(Z[np.abs(Z) > 1.0].ravel()[0])
         raise ValueError(f"Z must lie in [-1, 1] (the dimensionless tumbler), got {bad!r} in it")
-    T = _validate.real_array("T", T, ndim=(0, 1))
-    if np.any(T < 0):
-        raise ValueError(f"T must be >= 0, got {float(T[T < 0].ravel()[0])!r} in it")
+    T = _validate.nonnegative_times("T", T)
     n_terms = _validate.positive_int("n_terms", n_terms)
     if n_terms > MAX_N_TERMS:
         raise ValueError(f"n_terms must be an integer in [1, {MAX_N_TERMS}], got {n_terms}")

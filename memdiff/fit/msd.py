@@ -2,60 +2,15 @@
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from .. import _validate
-from ..analysis import fit_power_law, msd_kernel
+from ..analysis import msd_kernel
+from ._common import starts_from_data
 from ._engine import least_squares_fit
 from ._models import resolve
 from ._result import FitResult
-
-
-def _check_t(t, name="t"):
-    t = _validate.real_array(name, t, ndim=(1,))
-    if t.size == 0:
-        raise ValueError(f"{name} must not be empty")
-    if np.any(t < 0):
-        raise ValueError(f"{name} must be >= 0, got {float(t[t < 0][0])!r}")
-    if np.any(np.diff(t) <= 0):
-        i = int(np.flatnonzero(np.diff(t) <= 0)[0])
-        raise ValueError(f"{name} must be strictly increasing, got {name}[{i}] = {t[i]!r} >= {name}[{i + 1}] = {t[i + 1]!r}")
-    return t
-
-
-def _starts(model, t, m):
-    """Starting points from the data: slopes for D, a power-law fit for alpha, a log-spread of
-    memory rates across the window for Jeffreys (its least-squares surface has several basins)."""
-    pos = (t > 0) & (m > 0)
-    tp, mp = t[pos], m[pos]
-    if tp.size == 0:
-        raise ValueError(f"p0 is needed: the data hold no point with t > 0 and msd > 0 (model {model.name!r})")
-    D_mean = float(np.median(mp / (2.0 * tp)))
-    names = set(model.names)
-    if names == {"D"}:
-        return [{"D": D_mean}]
-    if names == {"D_alpha", "alpha"}:
-        if tp.size >= 3:
-            pl = fit_power_law(tp, mp, t_min=tp[0], t_max=tp[-1])
-            alpha = min(max(pl.exponent, 0.05), 0.95)
-            D_alpha = pl.prefactor * math.gamma(1.0 + alpha) / 2.0
-        else:
-            alpha, D_alpha = 0.5, float(mp[-1] * math.gamma(1.5) / (2.0 * math.sqrt(tp[-1])))
-        return [{"alpha": alpha, "D_alpha": D_alpha}, {"alpha": 0.9, "D_alpha": D_mean}]
-    if names == {"D", "k", "beta"}:
-        D0 = float(mp[0] / (2.0 * tp[0]))
-        if tp.size >= 2:
-            DF0 = float((mp[-1] - mp[-2]) / (2.0 * (tp[-1] - tp[-2])))
-        else:
-            DF0 = D0 / 2.0
-        if not 0.0 < DF0 < 0.9 * D0:
-            DF0 = 0.5 * D0
-        beta0 = DF0 / (D0 - DF0)
-        rates = np.geomspace(0.3 / tp[-1], 3.0 / tp[0], 7)
-        return [{"D": D0, "beta": beta0, "k": float(a / (1.0 + beta0))} for a in rates]
-    raise ValueError(f"p0 is needed to fit model {model.name!r} (parameters {list(model.names)})")
 
 
 def fit_msd(t, msd, *, model, sigma=None, p0=None, fixed=None, scale="log", max_nfev=None) -> FitResult:
@@ -111,7 +66,7 @@ def fit_msd(t, msd, *, model, sigma=None, p0=None, fixed=None, scale="log", max_
     >>> round(r.params["k"], 6), round(r.params["beta"], 6)
     (0.9, 0.111111)
     """
-    t = _check_t(t)
+    t = _validate.nonnegative_times("t", t, ndim=(1,), increasing="strictly")
     m = _validate.real_array("msd", msd, ndim=(1,))
     if m.shape != t.shape:
         raise ValueError(f"msd must have the shape of t {t.shape}, got {m.shape}")
@@ -127,7 +82,7 @@ def fit_msd(t, msd, *, model, sigma=None, p0=None, fixed=None, scale="log", max_
     if mod.p0 is not None and all(n in mod.p0 for n in mod.names):
         starts = [mod.p0]
     else:
-        starts = [{**s, **(mod.p0 or {})} for s in _starts(mod, t, m)]
+        starts = [{**s, **(mod.p0 or {})} for s in starts_from_data(mod, t, m)]
 
     def forward(theta):
         return msd_kernel(mod.cls(**theta), t)

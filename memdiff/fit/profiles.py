@@ -8,10 +8,10 @@ from .. import _validate
 from ..grid import Grid
 from ..solver import solve
 from ..timegrid import TimeGrid
+from ._common import starts_from_data
 from ._engine import least_squares_fit
 from ._models import resolve
 from ._result import FitResult
-from .msd import _check_t, _starts
 
 
 def _grid_of(z, L):
@@ -87,7 +87,7 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
         ``fitted`` and ``residuals`` have the shape of the fitted rows.
     """
     z = _validate.real_array("z", z, ndim=(1,))
-    t = _check_t(t)
+    t = _validate.nonnegative_times("t", t, ndim=(1,), increasing="strictly")
     c = _validate.real_array("c", c, ndim=(2,))
     if c.shape != (t.size, z.size):
         raise ValueError(f"c must have shape (t.size, z.size) = {(t.size, z.size)}, got {c.shape}")
@@ -109,7 +109,7 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
     if mod.p0 is not None and all(n in mod.p0 for n in mod.names):
         starts = [mod.p0]
     else:
-        starts = [{**s, **(mod.p0 or {})} for s in _starts(mod, *_msd_of(grid, start, data, tau))]
+        starts = [{**s, **(mod.p0 or {})} for s in starts_from_data(mod, *_msd_of(grid, start, data, tau))]
 
     def forward(theta):
         kern = mod.cls(**theta)

@@ -1,9 +1,9 @@
 """Memory kernels: :class:`MemoryKernel`, the built-ins :class:`Fickian`,
 :class:`Jeffreys`, :class:`PowerLaw`, and the registry (:func:`get`,
-:func:`available`, :func:`register`, entry-point group ``memdiff.kernels``)."""
+:func:`available`, :func:`register`, :func:`unregister`, entry-point group ``memdiff.kernels``)."""
 
 from .base import ExponentialSum, MemoryKernel, RiemannLiouville
-from .registry import ENTRY_POINT_GROUP, available, get, get_class, name_of, register
+from .registry import ENTRY_POINT_GROUP, available, get, get_class, name_of, register, unregister
 from .builtin import Fickian, Jeffreys, PowerLaw  # noqa: E402  (registers the built-ins)
 
 __all__ = [
@@ -19,4 +19,5 @@ __all__ = [
     "get_class",
     "name_of",
     "register",
+    "unregister",
 ]

@@ -8,7 +8,7 @@ from importlib.metadata import entry_points
 
 from .base import MemoryKernel
 
-__all__ = ["register", "get", "get_class", "available", "name_of", "parameter_names", "ENTRY_POINT_GROUP"]
+__all__ = ["register", "unregister", "get", "get_class", "available", "name_of", "parameter_names", "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "memdiff.kernels"
 _REGISTRY: dict[str, type[MemoryKernel]] = {}
@@ -33,6 +33,22 @@ def register(cls=None, *, name: str | None = None, replace: bool = False):
         return kernel_cls
 
     return _do if cls is None else _do(cls)
+
+
+def unregister(name: str) -> type[MemoryKernel]:
+    """Remove the kernel registered as ``name`` and return its class (a ValueError naming the
+    registered kernels if there is none): the undo of :func:`register`, e.g. for a test
+    that registers a kernel of its own.
+
+    >>> from memdiff.kernels import Fickian
+    >>> _ = register(Fickian, name="my_fickian")
+    >>> unregister("my_fickian") is Fickian, "my_fickian" in available()
+    (True, False)
+    """
+    _load_entry_points()  # else an entry point of the same name would come back on the next look-up
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise ValueError(f"no kernel named {name!r} is registered; registered: {', '.join(available())}")
+    return _REGISTRY.pop(name)
 
 
 def _load_entry_points() -> None:
