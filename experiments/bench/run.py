@@ -133,7 +133,8 @@ def pycaputo_comparison(quick: bool) -> dict:
 
 @njit(cache=True)
 def _peak_loop(U, decay, gain, F, reps):
-    """The SOE update U = d U + g F with no solve around it: this machine's rate for that loop."""
+    """The SOE update U = d U + g F with no solve around it, faces outer and nodes inner (the
+    reference of earlier runs: U is (M, n-1), so this walks across memory)."""
     M, nf = U.shape
     for _ in range(reps):
         for i in range(nf):
@@ -143,16 +144,33 @@ def _peak_loop(U, decay, gain, F, reps):
     return U[0, 0]
 
 
+@njit(cache=True)
+def _peak_loop_along_memory(U, decay, gain, F, reps):
+    """The same update, nodes outer and faces inner: along memory, the fastest order of this loop
+    on this machine, and the fair reference for the solver's own sweep (which runs this order)."""
+    M, nf = U.shape
+    for _ in range(reps):
+        for m in range(M):
+            d, g = decay[m], gain[m]
+            Um = U[m]
+            for i in range(nf):
+                Um[i] = d * Um[i] + g * F[i]
+    return U[0, 0]
+
+
 def throughput(long_result: dict) -> dict:
     M, nf = long_result["n_terms"], long_result["n_cells"] - 1
-    U = np.zeros((M, nf))
     d, g, F = np.full(M, 0.999), np.full(M, 1e-3), np.ones(nf)
-    _peak_loop(U, d, g, F, 1)
     reps = 20_000
-    t, _ = timed(lambda: _peak_loop(U, d, g, F, reps), repeats=3)
-    peak = reps * M * nf / t
-    return {"peak_mode_updates_per_s": peak, "soe_mode_updates_per_s": long_result["mode_updates_per_s"],
-            "fraction_of_peak": long_result["mode_updates_per_s"] / peak}
+    out = {"soe_mode_updates_per_s": long_result["mode_updates_per_s"]}
+    for key, loop in (("peak", _peak_loop), ("peak_along_memory", _peak_loop_along_memory)):
+        U = np.zeros((M, nf))
+        loop(U, d, g, F, 1)
+        t, _ = timed(lambda loop=loop, U=U: loop(U, d, g, F, reps), repeats=3)
+        out[f"{key}_mode_updates_per_s"] = reps * M * nf / t
+    out["fraction_of_peak"] = out["soe_mode_updates_per_s"] / out["peak_mode_updates_per_s"]
+    out["fraction_of_peak_along_memory"] = out["soe_mode_updates_per_s"] / out["peak_along_memory_mode_updates_per_s"]
+    return out
 
 
 def main(argv=None) -> dict:
@@ -179,8 +197,8 @@ def main(argv=None) -> dict:
 
     r = res["throughput"] = throughput(res["soe_long"])
     print(f"\nSOE inner loop: {r['soe_mode_updates_per_s']:.3e} mode updates/s; "
-          f"bare fused update loop {r['peak_mode_updates_per_s']:.3e}/s; "
-          f"fraction {r['fraction_of_peak']:.2f}")
+          f"bare fused update loop {r['peak_mode_updates_per_s']:.3e}/s (faces outer), fraction {r['fraction_of_peak']:.2f}; "
+          f"along memory {r['peak_along_memory_mode_updates_per_s']:.3e}/s, fraction {r['fraction_of_peak_along_memory']:.2f}")
 
     r = res["pycaputo"] = {"skipped": "--skip-pycaputo"} if args.skip_pycaputo else pycaputo_comparison(args.quick)
     if "skipped" in r:
