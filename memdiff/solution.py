@@ -33,6 +33,15 @@ def _fit_spreading(t, variance, L, t_min, t_max):
     return fit_spreading(t, _spreading(t, variance), t_min=t_min, t_max=t_max, L=L, initial_variance=variance[0])
 
 
+def _read_only(obj, names) -> None:
+    """Replace each array attribute ``names`` of the frozen ``obj`` by a read-only view of it (no
+    copy: the solver's buffers, and arrays a caller passed in, keep their own flags)."""
+    for name in names:
+        view = np.asarray(getattr(obj, name)).view()
+        view.setflags(write=False)
+        object.__setattr__(obj, name, view)
+
+
 def _interpolate(t_saved: np.ndarray, fields: np.ndarray, t) -> np.ndarray:
     t = _validate.real_scalar("t", t)
     lo, hi = t_saved[0], t_saved[-1]
@@ -64,8 +73,9 @@ class Solution:
     scheme : str
         Name of the convolution rule used.
     dt : float
-        The step used, ``t_final / n_steps`` (at most the requested dt); on a
-        non-uniform time grid, the largest step.
+        The largest step of the run, ``time_grid.steps.max()``: on a uniform time grid the
+        step, ``t_final / n_steps`` (at most the requested dt); on any other the largest
+        (the last, for :meth:`TimeGrid.graded`). Every step is in ``time_grid.steps``.
     n_steps : int
     wall_time : float
         Seconds spent stepping.
@@ -74,6 +84,9 @@ class Solution:
         All step times.
     tol : float or None
         The sum-of-exponentials tolerance (scheme ``"soe"``), else None.
+
+    ``t``, ``z`` and ``c`` are read-only (writing into them raises ``ValueError``); the
+    methods return new, writable arrays, and ``sol.c.copy()`` is one to modify.
     """
 
     t: np.ndarray
@@ -87,6 +100,13 @@ class Solution:
     grid: Grid = field(repr=False)
     time_grid: TimeGrid | None = field(default=None, repr=False)
     tol: float | None = None
+
+    def __post_init__(self) -> None:
+        _read_only(self, ("t", "z", "c"))
+
+    def __setstate__(self, state) -> None:  # unpickled or deep-copied arrays come back writable
+        self.__dict__.update(state)
+        _read_only(self, ("t", "z", "c"))
 
     def mass(self) -> np.ndarray:
         r""":math:`\sum_i c_i\,\Delta z` at each saved time, shape (n_t,)."""
@@ -150,6 +170,9 @@ class TwoSpeciesSolution:
         Diffusing and non-diffusing species.
     D, k, beta : float
         The model's parameters.
+
+    ``t``, ``z``, ``cd`` and ``cnd`` are read-only, as in :class:`Solution`; ``total`` and the
+    methods return new, writable arrays.
     """
 
     t: np.ndarray
@@ -163,6 +186,13 @@ class TwoSpeciesSolution:
     n_steps: int
     wall_time: float
     grid: Grid = field(repr=False)
+
+    def __post_init__(self) -> None:
+        _read_only(self, ("t", "z", "cd", "cnd"))
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        _read_only(self, ("t", "z", "cd", "cnd"))
 
     @property
     def total(self) -> np.ndarray:
