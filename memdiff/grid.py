@@ -40,6 +40,14 @@ class Grid:
     the centres are exact eigenvectors of the discrete Laplacian with no-flux
     walls (the DCT-II basis), with eigenvalues :meth:`laplacian_eigenvalues`.
     Mode k = 2n is :math:`\cos(n\pi z/L)`.
+
+    Examples
+    --------
+    >>> g = Grid(4)
+    >>> g.z, g.dz
+    (array([-0.75, -0.25,  0.25,  0.75]), 0.5)
+    >>> float(g.integrate([1.0, 2.0, 3.0, 4.0]))
+    5.0
     """
 
     n_cells: int
