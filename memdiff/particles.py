@@ -21,7 +21,7 @@ which maps free Brownian motion onto reflected Brownian motion on [-L, L] (metho
 images) and a walk with symmetric jumps onto the mirror-reflecting walk, so the walls
 conserve grains by construction. ``L = math.inf`` is the free line.
 
-The loops are compiled (:mod:`memdiff._numba`, twins in :mod:`memdiff._loops`) and
+The loops are compiled (:mod:`memdiff._numba`; ``backend="numpy"`` runs their twins in :mod:`memdiff._loops`) and
 hold nothing but the outputs, so 10^6 grains need only ``n_t * n_particles`` values.
 """
 
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _numba, _validate
+from . import _backend, _validate
 from .grid import Grid
 
 __all__ = ["ParticleSample", "ctrw", "two_state"]
@@ -183,7 +183,7 @@ class ParticleSample:
         return out
 
 
-def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=None) -> ParticleSample:
+def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=None, backend=None) -> ParticleSample:
     r"""Grains switching between a mobile (Brownian) and a frozen state, Eq. (1) (``react_diff``).
 
     A mobile grain diffuses with diffusivity D and freezes at rate k; a frozen grain
@@ -214,6 +214,8 @@ def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=N
         Seed of ``numpy.random.default_rng``; a Generator is used (and advanced) as is.
     mobile0 : None, bool or bool array_like, shape (n_particles,)
         Initial states; None draws each grain mobile with probability p.
+    backend : {"numba", "numpy"}, optional
+        The compiled loop (default) or its NumPy twin, which draws the same numbers in the same order.
 
     Returns
     -------
@@ -228,6 +230,7 @@ def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=N
     inside, and :math:`y \mathrel{+}= \sqrt{2D\tau_j}\,\xi_j`, :math:`\xi_j \sim N(0,1)`.
     """
     n = _validate.positive_int("n_particles", n_particles)
+    _backend.get(backend)
     D = _validate.positive("D", D)
     k = _validate.positive("k", k)
     beta = _validate.positive("beta", beta)
@@ -243,14 +246,15 @@ def two_state(n_particles, *, D, k, beta, t, L=1.0, x0=0.0, seed=None, mobile0=N
     x = np.empty((t.size, n))
     mobile = np.empty((t.size, n), dtype=np.bool_)
     walls = math.isfinite(L)
-    loop = lambda state, budget: _numba.run_two_state(x, mobile, x0, start, t, D, k, beta, L if walls else 0.0, walls,
-                                                      rng, state, budget)
-    _run_resumable(loop, 7, TWO_STATE_CHUNK_EVENTS, "two_state")
+    loops = _backend.get(backend)
+    loop = lambda state, budget: loops.run_two_state(x, mobile, x0, start, t, D, k, beta, L if walls else 0.0, walls,
+                                                     rng, state, budget)
+    _run_resumable(loops, loop, 7, TWO_STATE_CHUNK_EVENTS, "two_state")
     params = {"D": D, "k": k, "beta": beta}
     return _sample("two_state", t, x, x0, mobile, L, params, seed)
 
 
-def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) -> ParticleSample:
+def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None, backend=None) -> ParticleSample:
     r"""Continuous-time random walk with Mittag-Leffler waiting times, Eq. (25) (``tfrac_de``).
 
     Renewal at t = 0; waits (exact sampler, Kozubowski; Fulger, Scalas & Germano 2008)
@@ -284,7 +288,7 @@ def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) 
         Generalised diffusivity (> 0).
     t : float or 1-D array_like
         Output times, non-decreasing, >= 0.
-    L, x0, seed
+    L, x0, seed, backend
         As in :func:`two_state`.
     tau : float or None
         Waiting-time scale (> 0). None chooses
@@ -302,6 +306,7 @@ def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) 
     :math:`n_j\sigma^2` (exact), so the cost is two uniforms per jump.
     """
     n = _validate.positive_int("n_particles", n_particles)
+    _backend.get(backend)
     alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0, closed="right")
     D_alpha = _validate.positive("D_alpha", D_alpha)
     t = _times(t)
@@ -320,9 +325,10 @@ def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None) 
     rng = _generator(seed)
     x = np.empty((t.size, n))
     walls = math.isfinite(L)
-    loop = lambda state, budget: _numba.run_ctrw(x, x0, t, alpha, tau, sigma, L if walls else 0.0, walls, rng,
-                                                 state, budget)
-    _run_resumable(loop, 5, CTRW_CHUNK_EVENTS, "ctrw")
+    loops = _backend.get(backend)
+    loop = lambda state, budget: loops.run_ctrw(x, x0, t, alpha, tau, sigma, L if walls else 0.0, walls, rng,
+                                                state, budget)
+    _run_resumable(loops, loop, 5, CTRW_CHUNK_EVENTS, "ctrw")
     params = {"alpha": alpha, "D_alpha": D_alpha, "tau": tau, "jump_std": sigma}
     return _sample("ctrw", t, x, x0, None, L, params, seed)
 
@@ -371,7 +377,7 @@ def _generator(seed) -> np.random.Generator:
     return np.random.default_rng(int(seed))
 
 
-def _run_resumable(loop, state_size: int, budget: int, name: str) -> None:
+def _run_resumable(loops, loop, state_size: int, budget: int, name: str) -> None:
     """Call the resumable compiled ``loop(state, budget)`` until it is done. Each call does at
     most ``budget`` events (~1 s) and returns, so that Ctrl-C (a KeyboardInterrupt raised by
     Python between calls) stops a long sample; the result does not depend on ``budget``."""
@@ -379,9 +385,9 @@ def _run_resumable(loop, state_size: int, budget: int, name: str) -> None:
     state[1] = -1.0  # grain 0, before its first draw
     while True:
         status = loop(state, int(budget))
-        if status == _numba.OK:
+        if status == loops.OK:
             return
-        if status != _numba.PAUSED:
+        if status != loops.PAUSED:
             raise RuntimeError(f"{name}: the compiled loop failed with status {status}")
 
 

@@ -460,9 +460,9 @@ def test_loops_return_every_budget_events_and_the_result_does_not_depend_on_it(L
     calls = []
     real = particles._run_resumable
 
-    def counting(loop, size, budget, name):
+    def counting(loops, loop, size, budget, name):
         calls.append(name)
-        return real(lambda state, b: (calls.append(b), loop(state, b))[1], size, budget, name)
+        return real(loops, lambda state, b: (calls.append(b), loop(state, b))[1], size, budget, name)
 
     monkeypatch.setattr(particles, "TWO_STATE_CHUNK_EVENTS", 7)
     monkeypatch.setattr(particles, "CTRW_CHUNK_EVENTS", 7)
@@ -532,3 +532,15 @@ def test_ctrl_c_stops_a_long_sample():
     assert proc.returncode == 3, err
     assert re.search(r"interrupted after [0-9.]+ s", out), out
     assert waited < 5.0, waited
+
+
+def test_the_numpy_backend_draws_the_same_grains():
+    """particles go through the same backend argument as the solver: the NumPy twin of each loop
+    gives the compiled sample draw for draw (bit for bit: the same arithmetic in the same order)."""
+    t = [0.0, 0.2, 1.0]
+    for run in (lambda b: particles.two_state(50, D=1.0, k=3.0, beta=0.5, t=t, seed=4, backend=b),
+                lambda b: particles.ctrw(50, alpha=0.6, D_alpha=1.0, t=t, seed=4, tau=0.05, backend=b)):
+        fast, slow = run("numba"), run("numpy")
+        np.testing.assert_allclose(fast.x, slow.x, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"^backend must be one of 'numba', 'numpy', got 'gpu'"):
+        particles.ctrw(5, alpha=0.6, D_alpha=1.0, t=t, backend="gpu")
