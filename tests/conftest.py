@@ -5,21 +5,36 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "agg")  # also set by the checkout's conftest.py, for the doctests of memdiff/
 
 
-@pytest.fixture
-def kernel_registry():
-    """The kernel registry as it was before the test, after it: kernels the test registered are
-    unregistered and any it replaced put back, so no test sees another's (test order does not
-    matter, under xdist or not)."""
-    from memdiff import kernels
+@pytest.fixture(autouse=True)
+def _registries_restored():
+    """The kernel, scheme and rule registries as they were before each test, after it: what a
+    test (or a docs example run by test_docs) registered is unregistered and what it replaced is
+    put back, so that no test sees another's and test order does not matter, under xdist or not."""
+    from memdiff import kernels, quadrature, schemes
 
-    before = {name: kernels.get_class(name) for name in kernels.available()}
-    yield kernels
+    kernels_before = {name: kernels.get_class(name) for name in kernels.available()}
+    rules_before = {name: quadrature.get(name) for name in quadrature.available()}
+    schemes_before = {name: schemes.get(name) for name in schemes.available()}
+    yield
     for name in kernels.available():
-        if name not in before:
+        if name not in kernels_before:
             kernels.unregister(name)
-    for name, cls in before.items():
+    for name, cls in kernels_before.items():
         if name not in kernels.available() or kernels.get_class(name) is not cls:
             kernels.register(cls, name=name, replace=True)
+    for name in quadrature.available():
+        if name not in rules_before:
+            quadrature.unregister(name)
+    for name, cls in rules_before.items():
+        if name not in quadrature.available() or quadrature.get(name) is not cls:
+            quadrature.register(cls, replace=True)
+    for name in schemes.available():
+        if name not in schemes_before or schemes.get(name) is not schemes_before[name]:
+            schemes.unregister(name)  # one registered (or a built-in replaced) with schemes.register
+    for name, cls in schemes_before.items():
+        if name not in schemes.available() or schemes.get(name) is not cls:
+            schemes.register(cls, replace=True)
+    assert set(schemes.available()) == set(schemes_before), "the scheme registry could not be restored"
 
 
 def pytest_configure(config):

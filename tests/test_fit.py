@@ -117,7 +117,7 @@ def test_fixed_parameters_and_tumbler_start():
     assert r.n_params == 3  # D, k and the noise level
 
 
-def test_any_registered_kernel_with_declared_parameters(kernel_registry):
+def test_any_registered_kernel_with_declared_parameters():
     @kernels.register(name="two_exp_test", replace=True)
     @dataclass(frozen=True, repr=False)
     class TwoExp(kernels.MemoryKernel):

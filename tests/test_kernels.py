@@ -64,7 +64,7 @@ def test_bad_parameters(factory, name):
         factory()
 
 
-def test_register_user_kernel(kernel_registry):
+def test_register_user_kernel():
     @dataclass(frozen=True, repr=False)
     class Stretched(MemoryKernel):
         name = "test_stretched"
@@ -150,7 +150,7 @@ def test_get_names_the_parameters_when_one_is_missing_or_unknown():
     assert kernels.registry.parameter_names(kernels.Jeffreys) == ("D", "k", "beta")
 
 
-def test_get_respects_defaults_and_var_keywords(kernel_registry):
+def test_get_respects_defaults_and_var_keywords():
     @dataclass(frozen=True, repr=False)
     class WithDefault(MemoryKernel):
         D: float
