@@ -210,7 +210,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace, progress: bool) -> int:
-    from ._checkpoint import Destination, read_config, resume
+    from ._checkpoint import Destination, read_config
+    from .solver import resume
 
     given = [_option(n) for n in _RUN_OPTIONS if getattr(args, n) is not None]
     if given:
@@ -395,12 +396,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _failure(exc: BaseException) -> tuple[int, str] | None:
     """Exit code and message for an exception the command line reports in one line, else None."""
-    # only a command that solved can raise these, and it has imported them: no numba otherwise
-    stepping = sys.modules.get("memdiff._stepping")
-    if stepping is not None and isinstance(exc, stepping.SolveInterrupted):
+    from .errors import NonFiniteStateError, SolveInterrupted  # a leaf module: no numba
+
+    if isinstance(exc, SolveInterrupted):
         tail = "" if exc.checkpoint is None else f"; continue with: memdiff solve --resume {shlex.quote(str(exc.checkpoint))}"
         return 130, f"{exc}{tail}"
-    if stepping is not None and isinstance(exc, stepping.NonFiniteStateError):
+    if isinstance(exc, NonFiniteStateError):
         return 1, f"error: {exc}"
     if isinstance(exc, (ValueError, TypeError, ImportError, OSError)):
         return 2, f"error: {exc}"

@@ -147,7 +147,7 @@ _VARIABLES = {"c": ("t", "z"), "t": ("t",), "z": ("z",), "step_times": ("step",)
 def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
     """The :class:`Solution` a file's attributes and arrays describe, each checked against the others."""
     from . import kernels, quadrature
-    from ._stepping import MAX_STEPS
+    from .timegrid import MAX_STEPS
 
     a = Fields(f"{str(path)!r}: file attribute")
     v = Fields(f"{str(path)!r}: file variable")
