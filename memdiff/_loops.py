@@ -51,11 +51,11 @@ def tridiag_factor(off, n, dz):
     return cp, inv
 
 
-def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, h, n_euler, local, weights, rates, source):
     for step in range(n0, n1):
         m_ = step + 1
-        tau = t[m_] - t[m_ - 1]
-        r = tau / (t[m_ - 1] - t[m_ - 2]) if m_ >= 2 else np.inf
+        tau = h if h > 0.0 else t[m_] - t[m_ - 1]
+        r = np.inf if m_ < 2 else (1.0 if h > 0.0 else tau / (t[m_ - 1] - t[m_ - 2]))
         if m_ <= n_euler or m_ == 1 or r > 2.0:
             w, lag = tau, 0.0
         else:
@@ -97,22 +97,22 @@ def run_direct(c, G, delta_prev, n0, n1, dz, off, lag, cp, inv, W, s, source):
     return OK
 
 
-def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
+def run_soe(c, g_prev, U, n0, n1, dz, t, h, alpha, D_alpha, weights, rates, source):
     g2a = math.gamma(2.0 - alpha)
     for step in range(n0, n1):
-        tau = t[step + 1] - t[step]
+        tau = h if h > 0.0 else t[step + 1] - t[step]
         scale = g2a * tau**alpha
         off = scale * D_alpha
         u = rates * tau
         decay = np.exp(-u)
         gain = -np.expm1(-u) / u
-        h = scale * ((weights * decay) @ U)
-        rhs = c + _divergence(-h) / dz
+        hist = scale * ((weights * decay) @ U)
+        rhs = c + _divergence(-hist) / dz
         if source.shape[0]:
             rhs = rhs + source[step - n0]
         c[:] = solve_banded((1, 1), _banded(off, c.size, dz), rhs)
         g = np.diff(c) / dz
-        F = off * g - h
+        F = off * g - hist
         U[:] = decay[:, None] * U + gain[:, None] * F[None, :]
         g_prev[:] = g
         if not np.isfinite(c.sum()):

@@ -166,7 +166,7 @@ def exponential_phi(rates, dt):
 
 
 @njit(cache=True, fastmath=FMA)
-def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, weights, rates, source):
+def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, h, n_euler, local, weights, rates, source):
     """Steps n0+1 .. n1 on the step times ``t`` of
     ``c^n - c^{n-1} = lag_n (c^{n-1} - c^{n-2}) - w_n div q^n + w_n s^n`` with
     ``q^n = -(local g^n + sum_m w_m H_m^n)`` and the exact exponential history
@@ -175,14 +175,16 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, wei
     Variable-step BDF2 (``w_n = tau (1+r)/(1+2r)``, ``lag_n = r^2/(1+2r)``, r the step
     ratio); backward Euler (``w_n = tau``, ``lag_n = 0``) for steps n <= ``n_euler`` and
     wherever r > 2 (BDF2 is zero-stable only for r < 1 + sqrt 2). Weights and the
-    tridiagonal factors are recomputed only when tau or the method changes.
+    tridiagonal factors are recomputed only when tau or the method changes. ``h`` > 0 says that
+    every step is h (a uniform grid: differences of ``t`` would vary in their last bits and
+    refactor the matrix at every other step); 0 takes each step from ``t``.
 
     State (in place): ``c`` (n,), ``g_prev`` (n-1,) = grad c now, ``H`` (M, n-1),
     ``delta_prev`` (n,) = the last increment. ``source`` is (n1-n0, n) of s(t_n, z), or (0, n).
     """
     n = c.size
     M = weights.size
-    h = np.empty(n - 1)
+    hf = np.empty(n - 1)
     g = np.empty(n - 1)
     decay = np.empty(M)
     phi0 = np.empty(M)
@@ -199,11 +201,11 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, wei
     lower = 0.0
     for step in range(n0, n1):
         m_ = step + 1
-        tau = t[m_] - t[m_ - 1]
+        tau = h if h > 0.0 else t[m_] - t[m_ - 1]
         if m_ <= n_euler or m_ == 1:
             w, lag = tau, 0.0
         else:
-            r = tau / (t[m_ - 1] - t[m_ - 2])
+            r = 1.0 if h > 0.0 else tau / (t[m_ - 1] - t[m_ - 2])
             if r > 2.0:
                 w, lag = tau, 0.0
             else:
@@ -220,25 +222,36 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, n_euler, local, wei
             inv[:] = invf
             lower = -off * inv_dz * inv_dz
             last_tau, last_w = tau, w
-        # the history flux on the faces, h = w sum_m w_m (e^{-a_m tau} H_m + phi1_m g^{n-1}) + off g^{n-1};
-        # node-outer, face-inner sweeps along memory (H is (M, n-1) in C order)
-        for f in range(n - 1):
-            h[f] = 0.0
+        # the history flux on the faces, hf = sum_m w_m (e^{-a_m tau} H_m + phi1_m g^{n-1}); node-outer,
+        # face-inner sweeps along memory (H is (M, n-1) in C order), each face summing m = 0, 1, ...
+        if M == 0:
+            for f in range(n - 1):
+                hf[f] = 0.0
         for m in range(M):
             wm, dm, pm = weights[m], decay[m], phi1[m]
             Hm = H[m]
-            for f in range(n - 1):
-                h[f] += wm * (dm * Hm[f] + pm * g_prev[f])
-        # the right-hand side lag delta^{n-1} + div(h) + w s^n, divided by the pivots: _sweeps finishes the solve
-        for f in range(n - 1):
-            h[f] = w * h[f] + off * g_prev[f]
-        delta_prev[0] = (lag * delta_prev[0] + h[0] * inv_dz) * inv[0]
-        for i in range(1, n - 1):
-            delta_prev[i] = (lag * delta_prev[i] + (h[i] - h[i - 1]) * inv_dz) * inv[i]
-        delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - h[n - 2]) * inv_dz) * inv[n - 1]
+            if m == 0:
+                for f in range(n - 1):
+                    hf[f] = wm * (dm * Hm[f] + pm * g_prev[f])
+            else:
+                for f in range(n - 1):
+                    hf[f] += wm * (dm * Hm[f] + pm * g_prev[f])
+        # lag delta^{n-1} + div(w hf + off g^{n-1}) + w s^n, divided by the pivots (_sweeps finishes
+        # the solve); the flux of the face on the left is carried from the previous cell
+        left = 0.0
         if has_source:
-            for i in range(n):
-                delta_prev[i] += w * source[step - n0, i] * inv[i]
+            row = step - n0
+            for i in range(n - 1):
+                right = w * hf[i] + off * g_prev[i]
+                delta_prev[i] = (lag * delta_prev[i] + (right - left) * inv_dz + w * source[row, i]) * inv[i]
+                left = right
+            delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - left) * inv_dz + w * source[row, n - 1]) * inv[n - 1]
+        else:
+            for i in range(n - 1):
+                right = w * hf[i] + off * g_prev[i]
+                delta_prev[i] = (lag * delta_prev[i] + (right - left) * inv_dz) * inv[i]
+                left = right
+            delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - left) * inv_dz) * inv[n - 1]
         _sweeps(delta_prev, cp, inv, lower)
         c[0] += delta_prev[0]
         for f in range(n - 1):
@@ -326,7 +339,7 @@ def _flux_step(c, g_prev, hist, off, dz, cp, inv, source, row, flux, rhs, delta)
 
 
 @njit(cache=True, fastmath=FMA)
-def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source):
+def run_soe(c, g_prev, U, n0, n1, dz, t, h, alpha, D_alpha, weights, rates, source):
     """Steps n0+1 .. n1 on the step times ``t`` of the fast L1 scheme in flux form:
 
     ``F^n = off_n g^n - h^n``, ``off_n = Gamma(2-alpha) tau_n^alpha D_alpha``,
@@ -334,6 +347,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     (solved with ``I - off_n L``), then ``U_i <- e^{-s_i tau_n} U_i + F^n (1 - e^{-s_i tau_n})/(s_i tau_n)``:
     U_i is the SOE history of the piecewise-constant flux rate, decayed to t_{n-1}.
 
+    ``h`` > 0: every step is h (as in :func:`run_exponential`); 0: steps from ``t``.
     State (in place): ``c`` (n,), ``g_prev`` (n-1,), ``U`` (M, n-1). ``source`` is
     (n1-n0, n) of step integrals, or (0, n).
     """
@@ -361,7 +375,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
     # a chunk U is the undecayed history, as saved in checkpoints; the first step of a chunk
     # decays it (V = e^{-s tau} U, the same rounding as inside a chunk) and the last one does not,
     # so chunking does not change a bit. Sweeps are node-outer, face-inner, along memory.
-    tau = t[n0 + 1] - t[n0]
+    tau = h if h > 0.0 else t[n0 + 1] - t[n0]
     _soe_decay(rates, tau, decay, gain)
     for i in range(n - 1):
         hist[i] = 0.0
@@ -374,7 +388,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
             Um[i] = v
             hist[i] += wm * v
     for step in range(n0, n1):
-        tau = t[step + 1] - t[step]
+        tau = h if h > 0.0 else t[step + 1] - t[step]
         if tau != last_tau:
             scale = g2a * tau**alpha
             off = scale * D_alpha
@@ -392,7 +406,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, alpha, D_alpha, weights, rates, source)
                 for i in range(n - 1):
                     Um[i] = Um[i] + gm * flux[i]
         else:
-            tau_next = t[step + 2] - t[step + 1]
+            tau_next = h if h > 0.0 else t[step + 2] - t[step + 1]
             if tau_next == tau:
                 decay_next[:] = decay
                 gain_next[:] = gain

@@ -37,7 +37,7 @@ def test_exponential_loop_matches_twin(graded):
     def make(loops):
         c, g = c0.copy(), np.diff(c0) / dz
         H, d = np.zeros((1, N - 1)), np.zeros(N)
-        st = loops.run_exponential(c, g, H, d, 0, 50, dz, t, 3, kern.local_diffusivity, es.weights, es.rates, src)
+        st = loops.run_exponential(c, g, H, d, 0, 50, dz, t, 0.0, 3, kern.local_diffusivity, es.weights, es.rates, src)
         return st, c, g, H, d
 
     a, b = _pair(make)
@@ -64,7 +64,7 @@ def test_soe_and_graded_l1_loops_match_twins(graded):
     def make(loops):
         c, g = c0.copy(), np.diff(c0) / dz
         U = np.zeros((soe.n_terms, N - 1))
-        st1 = loops.run_soe(c, g, U, 0, 40, dz, t, 0.4, 0.9, soe.weights.copy(), soe.rates.copy(), np.zeros((0, N)))
+        st1 = loops.run_soe(c, g, U, 0, 40, dz, t, 0.0, 0.4, 0.9, soe.weights.copy(), soe.rates.copy(), np.zeros((0, N)))
         c2, g2 = c0.copy(), np.diff(c0) / dz
         Fh = np.zeros((41, N - 1))
         st2 = loops.run_l1_graded(c2, g2, Fh, 0, 40, dz, t, 0.4, 0.9, np.zeros((0, N)))

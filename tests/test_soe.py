@@ -107,7 +107,7 @@ def test_history_machinery_reproduces_a_direct_exponential_convolution():
     fluxes = []
     for n in range(1, n_steps + 1):
         before = c.copy()
-        _loops.run_soe(c, g, U, n - 1, n, dz, t, 0.4, 0.8, np.array([1.3]), np.array([s]), np.zeros((0, n_cells)))
+        _loops.run_soe(c, g, U, n - 1, n, dz, t, 0.0, 0.4, 0.8, np.array([1.3]), np.array([s]), np.zeros((0, n_cells)))
         fluxes.append(dz * np.cumsum(c - before)[:-1])  # F^n from delta^n = div F^n
         tau = np.diff(t[: n + 1])
         direct = sum(F * np.exp(-s * (t[n] - t[k])) * -np.expm1(-s * tau[k - 1]) / (s * tau[k - 1]) for k, F in enumerate(fluxes, start=1))
@@ -125,7 +125,7 @@ def test_soe_loop_matches_twin():
     for loops in (_numba, _loops):
         c, g = c0.copy(), np.diff(c0) / dz
         U = np.zeros((soe.n_terms, n - 1))
-        assert loops.run_soe(c, g, U, 0, 200, dz, t, 0.4, 1.0, soe.weights.copy(), soe.rates.copy(), np.zeros((0, n))) == _numba.OK
+        assert loops.run_soe(c, g, U, 0, 200, dz, t, 0.0, 0.4, 1.0, soe.weights.copy(), soe.rates.copy(), np.zeros((0, n))) == _numba.OK
         out.append((c, U))
     np.testing.assert_allclose(out[0][0], out[1][0], rtol=1e-12)
     np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-10, atol=1e-14 * np.abs(out[1][1]).max())

@@ -55,6 +55,9 @@ class ExponentialScheme(Scheme):
         self._subs = integrator.start_substeps(float(t[1]), stiffness, t.size - 1)
         self._t_start = np.concatenate([[0.0], np.cumsum(self._subs[:-1]), [t[1]]])
         self._t = t
+        # equal steps: the loop takes this one step size, not differences of t that vary in the last
+        # bits (which made it refactor its matrix at every second step of a uniform grid)
+        self._h = float(time_grid.t_final / time_grid.n_steps) if time_grid.is_uniform else 0.0
         self._args = (plan.local, plan.weights, plan.rates)
         self.state.update(g_prev=np.diff(c) / dz, H=np.zeros((plan.n_modes, grid.n_cells - 1)), delta=np.zeros(grid.n_cells))
         self._empty = np.zeros((0, grid.n_cells))
@@ -72,7 +75,7 @@ class ExponentialScheme(Scheme):
         if n0 == 0:
             c_start = c.copy()
             subs = len(self._subs)
-            status = loops.run_exponential(c, g_prev, H, delta, 0, subs, dz, self._t_start, subs, *self._args,
+            status = loops.run_exponential(c, g_prev, H, delta, 0, subs, dz, self._t_start, 0.0, subs, *self._args,
                                            self._source(self._t_start[1:]))
             if status != loops.OK:
                 return 1
@@ -82,4 +85,5 @@ class ExponentialScheme(Scheme):
             n0 = 1
         if n1 <= n0:
             return loops.OK
-        return loops.run_exponential(c, g_prev, H, delta, n0, n1, dz, t, 1, *self._args, self._source(t[n0 + 1:n1 + 1]))
+        return loops.run_exponential(c, g_prev, H, delta, n0, n1, dz, t, self._h, 1, *self._args,
+                                     self._source(t[n0 + 1:n1 + 1]))

@@ -48,6 +48,8 @@ class SOEScheme(Scheme):
         plan = self.plan(kernel, time_grid, self.tol)
         self._alpha, self._D_alpha = plan.alpha, plan.D_alpha
         self._t = time_grid.t.copy()  # writable: one numba signature
+        # equal steps: one step size for the loop (differences of t vary in their last bits)
+        self._h = float(time_grid.t_final / time_grid.n_steps) if time_grid.is_uniform else 0.0
         check_implicit(f"with D_alpha={plan.D_alpha!r}, alpha={plan.alpha!r} under scheme 'soe'",
                        math.gamma(2.0 - plan.alpha) * plan.D_alpha * float(np.diff(self._t).max()) ** plan.alpha, grid, True)
         self._weights, self._rates = plan.soe.weights.copy(), plan.soe.rates.copy()  # writable: one numba signature
@@ -61,5 +63,5 @@ class SOEScheme(Scheme):
     def advance(self, n0, n1):
         st, t = self.state, self._t
         src = self._empty if self.source is None else integrator.source_integrals(self.source, self.grid, t, n0, n1)
-        return self.loops.run_soe(st["c"], st["g_prev"], st["U"], n0, n1, self.grid.dz, t, self._alpha, self._D_alpha,
+        return self.loops.run_soe(st["c"], st["g_prev"], st["U"], n0, n1, self.grid.dz, t, self._h, self._alpha, self._D_alpha,
                                   self._weights, self._rates, src)
