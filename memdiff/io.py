@@ -10,85 +10,16 @@ a temporary file in the same folder is renamed over the target only once complet
 
 from __future__ import annotations
 
-import datetime as _dt
-import json
 from pathlib import Path
 
 import numpy as np
 
-from . import _validate
 from ._filecheck import Fields, quote
-from ._files import atomic_write
-from ._version import __version__
+from ._netcdf import ENGINE, FORMAT, save, to_xarray, xarray_module
 from .solution import Solution
 from .timegrid import TimeGrid
 
-__all__ = ["to_xarray", "save", "load", "FORMAT"]
-
-FORMAT = "memdiff-solution-1"
-_ENGINE = "scipy"
-
-
-def xarray_module():
-    """The ``xarray`` module, or an ImportError saying how to install it."""
-    try:
-        import xarray
-    except ImportError:  # pragma: no cover - the io extra is part of the test extra
-        raise ImportError("saving and loading need xarray: pip install 'memdiff[io]'") from None
-    return xarray
-
-
-def to_xarray(sol: Solution):
-    """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
-    from .kernels import name_of
-
-    xr = xarray_module()
-    kernel = sol.kernel
-    name = name_of(kernel)
-    tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
-    ds = xr.Dataset(
-        data_vars={
-            "c": (("t", "z"), sol.c, {"long_name": "concentration (cell values)", "units": "per unit length"}),
-            "step_times": (("step",), tg.t, {"long_name": "all step times of the run", "units": "time"}),
-        },
-        coords={
-            "t": ("t", sol.t, {"long_name": "time", "units": "same as the kernel's"}),
-            "z": ("z", sol.z, {"long_name": "cell centre", "units": "same as the grid's L"}),
-        },
-        attrs={
-            "memdiff_format": FORMAT,
-            "memdiff_version": __version__,
-            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "kernel": name,
-            "kernel_params": json.dumps({k: float(v) for k, v in kernel.params.items()}),
-            "kernel_repr": repr(kernel),
-            "scheme": sol.scheme,
-            "dt": float(sol.dt),
-            "n_steps": int(sol.n_steps),
-            "wall_time": float(sol.wall_time),
-            "n_cells": int(sol.grid.n_cells),
-            "L": float(sol.grid.L),
-            "time_grid_uniform": int(tg.is_uniform),
-            "grading": float(tg.grading),
-        },
-    )
-    if sol.tol is not None:
-        ds.attrs["tol"] = float(sol.tol)
-    return ds
-
-
-def save(sol: Solution, path) -> Path:
-    """Write ``sol`` to NetCDF at ``path`` atomically; returns the path."""
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"path must be a file name, got the directory {str(path)!r}")
-    _validate.existing_folder("path", path)
-    ds = to_xarray(sol)
-    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine=_ENGINE, format="NETCDF3_64BIT"),
-                 what="path", previous="previous file")
-    return path
-
-
+__all__ = ["to_xarray", "save", "load", "FORMAT", "xarray_module"]
 
 #: the first bytes of a NetCDF 3 file (classic, 64-bit offsets, 64-bit data) and of HDF5 (NetCDF 4)
 _NETCDF3 = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
@@ -128,7 +59,7 @@ def load(path) -> Solution:
     _check_signature(path)
     xr = xarray_module()
     try:
-        with xr.open_dataset(path, engine=_ENGINE, mask_and_scale=False, decode_times=False) as ds:
+        with xr.open_dataset(path, engine=ENGINE, mask_and_scale=False, decode_times=False) as ds:
             ds.load()
             attrs = dict(ds.attrs)
             arrays = {name: (ds[name].dims, np.array(ds[name].values)) for name in _VARIABLES if name in ds.variables}
@@ -146,7 +77,7 @@ _VARIABLES = {"c": ("t", "z"), "t": ("t",), "z": ("z",), "step_times": ("step",)
 
 def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
     """The :class:`Solution` a file's attributes and arrays describe, each checked against the others."""
-    from . import kernels, quadrature
+    from . import kernels, schemes
     from .timegrid import MAX_STEPS
 
     a = Fields(f"{str(path)!r}: file attribute")
@@ -166,9 +97,9 @@ def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
         kernel = kernels.get(name, **params)
     except (TypeError, ValueError, ArithmeticError) as exc:
         raise a.error("kernel_params", f"parameters that kernel {name!r} accepts", f"{quote(params)} ({exc})") from None
-    scheme = a.text("scheme", attrs.get("scheme"), quadrature.available())
-    if scheme not in quadrature.available(kernel):
-        a.fail("scheme", f"a scheme for kernel {name!r} ({', '.join(quadrature.available(kernel))})", scheme)
+    scheme = a.text("scheme", attrs.get("scheme"), schemes.available())
+    if scheme not in schemes.available(kernel):
+        a.fail("scheme", f"a scheme for kernel {name!r} ({', '.join(schemes.available(kernel))})", scheme)
     grid = a.cells("n_cells", attrs.get("n_cells"), "L", attrs.get("L"), width=arrays["z"][1].size, width_name="z")
     step_times = v.step_times("step_times", arrays["step_times"][1], max_steps=MAX_STEPS)
     n_steps = a.integer("n_steps", attrs.get("n_steps"), 1)

@@ -147,13 +147,13 @@ class Solution:
 
     def to_xarray(self):
         """An ``xarray.Dataset`` with dims (t, z), units and provenance (see :mod:`memdiff.io`)."""
-        from .io import to_xarray
+        from ._netcdf import to_xarray
 
         return to_xarray(self)
 
     def save(self, path):
         """Write NetCDF atomically (see :mod:`memdiff.io`); :func:`memdiff.load` reads it back."""
-        from .io import save
+        from ._netcdf import save
 
         return save(self, path)
 

@@ -1,0 +1,83 @@
+"""Writing a solution: an ``xarray.Dataset`` with provenance attributes, and an atomic NetCDF file.
+
+The writing half of :mod:`memdiff.io`, apart so that :class:`~memdiff.Solution` can save itself
+without an import circle (``io`` reads files into Solutions; this module only reads a
+Solution's attributes).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+from pathlib import Path
+
+from . import _validate
+from ._files import atomic_write
+from ._version import __version__
+from .timegrid import TimeGrid
+
+__all__ = ["ENGINE", "FORMAT", "save", "to_xarray", "xarray_module"]
+
+FORMAT = "memdiff-solution-1"
+#: the xarray engine that writes and reads memdiff files (NetCDF 3, no binary dependency)
+ENGINE = "scipy"
+
+
+def xarray_module():
+    """The ``xarray`` module, or an ImportError saying how to install it."""
+    try:
+        import xarray
+    except ImportError:  # pragma: no cover - the io extra is part of the test extra
+        raise ImportError("saving and loading need xarray: pip install 'memdiff[io]'") from None
+    return xarray
+
+
+def to_xarray(sol):
+    """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
+    from .kernels import name_of
+
+    xr = xarray_module()
+    kernel = sol.kernel
+    name = name_of(kernel)
+    tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
+    ds = xr.Dataset(
+        data_vars={
+            "c": (("t", "z"), sol.c, {"long_name": "concentration (cell values)", "units": "per unit length"}),
+            "step_times": (("step",), tg.t, {"long_name": "all step times of the run", "units": "time"}),
+        },
+        coords={
+            "t": ("t", sol.t, {"long_name": "time", "units": "same as the kernel's"}),
+            "z": ("z", sol.z, {"long_name": "cell centre", "units": "same as the grid's L"}),
+        },
+        attrs={
+            "memdiff_format": FORMAT,
+            "memdiff_version": __version__,
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "kernel": name,
+            "kernel_params": json.dumps({k: float(v) for k, v in kernel.params.items()}),
+            "kernel_repr": repr(kernel),
+            "scheme": sol.scheme,
+            "dt": float(sol.dt),
+            "n_steps": int(sol.n_steps),
+            "wall_time": float(sol.wall_time),
+            "n_cells": int(sol.grid.n_cells),
+            "L": float(sol.grid.L),
+            "time_grid_uniform": int(tg.is_uniform),
+            "grading": float(tg.grading),
+        },
+    )
+    if sol.tol is not None:
+        ds.attrs["tol"] = float(sol.tol)
+    return ds
+
+
+def save(sol, path) -> Path:
+    """Write ``sol`` to NetCDF at ``path`` atomically; returns the path."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"path must be a file name, got the directory {str(path)!r}")
+    _validate.existing_folder("path", path)
+    ds = to_xarray(sol)
+    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine=ENGINE, format="NETCDF3_64BIT"),
+                 what="path", previous="previous file")
+    return path
