@@ -479,11 +479,14 @@ def _history_limit_D(alpha, scheme):
 
 for _scheme in ("l1", "gl", "soe"):
     _D = _history_limit_D(0.5, _scheme)
-    # l1, soe: measured 6.6e-9 (every mode has relaxed to its algebraic tail; the rounding is ~ eps r/n_cells).
+    # l1: measured 6.6e-9 (every mode has relaxed to its algebraic tail; the rounding is ~ eps r/n_cells).
+    # soe: 1.5e-8 since its loop sweeps the history once per step (the update of step n fused with the
+    # history of step n+1: another rounding order of the same sums), 1.5 eps r/n_cells, inside the
+    # 0.1 .. 2 eps r/n_cells that docs/guarantees.md states for history schemes.
     # gl: 1.09e-3, its first-order time error, which does not shrink with D: measured 1.1e-3 at N = 20 for
     # every D from 1e2 to 1e8 (3.8e-4 at N = 40, 1.3e-4 at N = 80), against l1's 2.4e-5 .. 9e-10
     SOLVER_ENDS.append((f"power-{_scheme}-at-the-rounding-limit", kernels.PowerLaw(_D, 0.5), _scheme, ml_mode_factor(0.5, _D),
-                        1.2e-3 if _scheme == "gl" else 1e-8))
+                        {"gl": 1.2e-3, "l1": 1e-8, "soe": 2e-8}[_scheme]))
 
 
 @pytest.mark.parametrize("name,kern,scheme,factor,bound", SOLVER_ENDS, ids=[c[0] for c in SOLVER_ENDS])
