@@ -153,6 +153,19 @@ def existing_folder(name: str, path):
     return folder
 
 
+def registrable(what: str, cls, base: type, base_name: str) -> str:
+    """``cls.name`` after checking that ``cls`` is a concrete subclass of ``base`` with an
+    identifier for a name (``TypeError`` naming ``what`` otherwise): what a registry accepts."""
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise TypeError(f"{what} must be a subclass of {base_name}, got {cls!r}")
+    if getattr(cls, "__abstractmethods__", None):
+        raise TypeError(f"{what} {cls.__name__} is abstract: it must define {', '.join(sorted(cls.__abstractmethods__))}")
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name.isidentifier():
+        raise TypeError(f"{what} {cls.__name__} needs a class attribute name, an identifier string, got {name!r}")
+    return name
+
+
 def boolean(name: str, value) -> bool:
     """``True`` or ``False`` (numpy bools too); anything else is a TypeError."""
     if isinstance(value, (bool, np.bool_)):

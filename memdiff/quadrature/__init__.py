@@ -20,6 +20,7 @@ steps (or when an SOE ``tol`` is given); else ``product``.
 
 from __future__ import annotations
 
+from .. import _validate
 from ..kernels import MemoryKernel
 from .base import ConvolutionRule, DirectPlan, ExponentialPlan, exponential_phi
 from .direct import L1, GrunwaldLetnikov, ProductTrapezoid, gl_weights, l1_weights
@@ -71,13 +72,7 @@ def register(rule: type[ConvolutionRule], *, replace: bool = False) -> type[Conv
     ``graded = True``. Refuses (``TypeError``) anything but a concrete ConvolutionRule subclass
     with a string name, and (``ValueError``) a name already taken by another class, unless
     ``replace=True``."""
-    if not (isinstance(rule, type) and issubclass(rule, ConvolutionRule)):
-        raise TypeError(f"rule must be a subclass of memdiff.quadrature.ConvolutionRule, got {rule!r}")
-    if getattr(rule, "__abstractmethods__", None):
-        raise TypeError(f"rule {rule.__name__} is abstract: it must define {', '.join(sorted(rule.__abstractmethods__))}")
-    name = getattr(rule, "name", None)
-    if not isinstance(name, str) or not name.isidentifier():
-        raise TypeError(f"rule {rule.__name__} needs a class attribute name, an identifier string, got {name!r}")
+    name = _validate.registrable("rule", rule, ConvolutionRule, "memdiff.quadrature.ConvolutionRule")
     if name in _RULES and _RULES[name] is not rule and not replace:
         raise ValueError(f"a rule named {name!r} is already registered ({_RULES[name].__name__}); "
                          "pass replace=True to replace it")

@@ -21,7 +21,7 @@ plan is stepped by the direct-history room (uniform steps) or the exponential on
 
 from __future__ import annotations
 
-from .. import quadrature
+from .. import _validate, quadrature
 from ..kernels import MemoryKernel
 from ._rule import scheme_of_rule
 from .base import Scheme
@@ -43,13 +43,7 @@ def register(scheme: type[Scheme], *, replace: bool = False) -> type[Scheme]:
 
     Refuses (``TypeError``) anything but a concrete Scheme subclass with a string name, and
     (``ValueError``) a name already taken by another class, unless ``replace=True``."""
-    if not (isinstance(scheme, type) and issubclass(scheme, Scheme)):
-        raise TypeError(f"scheme must be a subclass of memdiff.schemes.Scheme, got {scheme!r}")
-    if getattr(scheme, "__abstractmethods__", None):
-        raise TypeError(f"scheme {scheme.__name__} is abstract: it must define {', '.join(sorted(scheme.__abstractmethods__))}")
-    name = getattr(scheme, "name", None)
-    if not isinstance(name, str) or not name.isidentifier():
-        raise TypeError(f"scheme {scheme.__name__} needs a class attribute name, an identifier string, got {name!r}")
+    name = _validate.registrable("scheme", scheme, Scheme, "memdiff.schemes.Scheme")
     if not isinstance(scheme.graded, bool):
         raise TypeError(f"scheme {name!r}: graded must be True or False, got {scheme.graded!r}")
     own_rule = name in quadrature.available() and getattr(scheme, "rule", None) is quadrature.get(name)
