@@ -14,7 +14,7 @@ __all__ = ["MAX_STEPS", "TimeGrid"]
 MAX_STEPS = 10**9
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TimeGrid:
     r"""Step times :math:`0 = t_0 < t_1 < \dots < t_N = T`.
 
@@ -32,6 +32,8 @@ class TimeGrid:
         grid read back from a file is. Uniformity is decided by construction, not by comparing
         step sizes to a tolerance: rounding in t_j grows with N, so any fixed tolerance classes
         long uniform grids as non-uniform (it did from about 9000 steps).
+
+    Two grids are equal when their step times are equal bit for bit (``==``; hashable alike).
     """
 
     t: np.ndarray
@@ -57,6 +59,14 @@ class TimeGrid:
             if self.equal_steps and worst > 8.0 * np.finfo(float).eps * t[-1]:
                 raise ValueError(f"equal_steps: the steps of t differ from t_final/n_steps by up to {worst:.3g}, "
                                  "more than rounding; pass equal_steps=None to decide from t")
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, TimeGrid):
+            return NotImplemented
+        return bool(np.array_equal(self.t, other.t))
+
+    def __hash__(self) -> int:
+        return hash(self.t.tobytes())
 
     @classmethod
     def uniform(cls, t_final, n_steps) -> "TimeGrid":

@@ -154,3 +154,13 @@ def test_uniform_only_schemes_run_on_long_uniform_grids(scheme):
         forced = memdiff.solve(kern, grid, c0, time_grid=TimeGrid(tg.t, equal_steps=False), scheme=scheme, save_at=[1.0])
         assert not np.array_equal(forced.c, a.c)
         np.testing.assert_allclose(forced.c, a.c, rtol=1e-10)
+
+
+def test_time_grids_compare_by_their_step_times():
+    """``==`` compares the step times bit for bit (it raised "truth value ambiguous" when the
+    dataclass compared the arrays); equal grids hash alike."""
+    a, b = TimeGrid.uniform(1.0, 10), TimeGrid(np.linspace(0.0, 1.0, 11))
+    assert (a == b) is (np.array_equal(a.t, b.t))
+    assert a == TimeGrid.uniform(1.0, 10) and hash(a) == hash(TimeGrid.uniform(1.0, 10))
+    assert a != TimeGrid.uniform(1.0, 11) and a != TimeGrid.graded(1.0, 10, 2.0)
+    assert a != "a grid" and len({a, TimeGrid.uniform(1.0, 10)}) == 1
