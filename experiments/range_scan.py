@@ -30,7 +30,8 @@ from memdiff import analysis, exact, kernels, particles
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from references import memory_mode_factor, ml_mode_factor, semi_discrete  # noqa: E402
+from references import exp_mp as _exp  # noqa: E402
+from references import memory_mode_factor, ml_mode_factor, semi_discrete, two_species_eig_mp  # noqa: E402
 
 FULL = [1e-300, 1e-200, 1e-100, 1e-30, 1e-10, 1.0, 1e10, 1e30, 1e100, 1e200, 1e300]
 QUICK = [1e-300, 1.0, 1e300]
@@ -38,10 +39,6 @@ GRID = memdiff.Grid(20)
 C0 = 1.0 + np.cos(np.pi * GRID.z) + 0.5 * np.cos(3.0 * np.pi * GRID.z)
 T, N = 0.1, 20
 DPS = 700
-
-
-def _exp(u):
-    return mp.mpf(0) if u < -100_000 else mp.exp(u)
 
 
 def _heat(D):
@@ -56,19 +53,6 @@ def solver_error(make_kernel, factor, scheme=None):
         got = memdiff.solve(kern, GRID, C0, t_final=T, dt=T / N, save_at=[T], scheme=scheme).c[-1]
     ref = semi_discrete(C0, GRID.n_cells, GRID.L, T, factor)
     return float(np.abs(got - ref).max() / np.abs(ref).max())
-
-
-def two_species_mp(x, t, a0, b0, beta, Da):
-    with mp.workdps(DPS):
-        x, t, beta, k = mp.mpf(x), mp.mpf(t), mp.mpf(beta), 1 / mp.mpf(Da)
-        tr, det = -(x + k + beta * k), x * beta * k
-        sq = mp.sqrt(tr * tr - 4 * det)
-        lams = ((tr + sq) / 2, (tr - sq) / 2)
-        (p, q), (r, s) = [(beta * k, x + k + lam) for lam in lams]
-        den = p * s - q * r
-        c1, c2 = (mp.mpf(a0) * s - r * mp.mpf(b0)) / den, (p * mp.mpf(b0) - q * mp.mpf(a0)) / den
-        e1, e2 = _exp(lams[0] * t), _exp(lams[1] * t)
-        return c1 * e1 * p + c2 * e2 * r, c1 * e1 * q + c2 * e2 * s
 
 
 def rel(got, ref):
@@ -91,7 +75,7 @@ def two_species_error(beta, Da):
         for t in (0.0, 1e-300, 1e-8, 0.1, 10.0, 1e300):
             for a0, b0 in ((beta / (1 + beta), 1 / (1 + beta)), (0.3, -0.7)):
                 a, b = exact.two_species_modes(x, t, a0, b0, beta=beta, Da=Da)
-                ra, rb = two_species_mp(x, t, a0, b0, beta, Da)
+                ra, rb = two_species_eig_mp(x, t, a0, b0, beta, Da, dps=DPS)
                 worst = max(worst, rel(float(a), ra), rel(float(b), rb))
     return worst
 

@@ -118,3 +118,24 @@ def ml_mode_factor(alpha, D_alpha):
 def observed_order(h, err):
     """Least-squares slope of log(err) against log(h)."""
     return float(np.polyfit(np.log(h), np.log(err), 1)[0])
+
+
+def exp_mp(u):
+    """e^u, with e^u = 0 below u = -1e5 (far below anything a double holds, and fast)."""
+    return mp.mpf(0) if u < -100_000 else mp.exp(u)
+
+
+def two_species_eig_mp(x, T, a0, b0, beta, Da, dps=700):
+    """Mode (c_d, c_nd) at T of the two-species system from its eigen-decomposition (the quadratic
+    formula, naive: no cancellation survives ``dps`` digits), starting from (a0, b0)."""
+    with mp.workdps(dps):
+        x, T, beta, k = mp.mpf(x), mp.mpf(T), mp.mpf(beta), 1 / mp.mpf(Da)
+        tr, det = -(x + k + beta * k), x * beta * k
+        sq = mp.sqrt(tr * tr - 4 * det)
+        lams = ((tr + sq) / 2, (tr - sq) / 2)
+        (p, q), (r, s) = [(beta * k, x + k + lam) for lam in lams]
+        den = p * s - q * r
+        c1 = (mp.mpf(a0) * s - r * mp.mpf(b0)) / den
+        c2 = (p * mp.mpf(b0) - q * mp.mpf(a0)) / den
+        e1, e2 = exp_mp(lams[0] * T), exp_mp(lams[1] * T)
+        return c1 * e1 * p + c2 * e2 * r, c1 * e1 * q + c2 * e2 * s

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import mpmath as mp
 import numpy as np
 import pytest
-from references import memory_mode_factor, ml_mode_factor, semi_discrete
+from references import exp_mp as _exp
+from references import memory_mode_factor, ml_mode_factor, semi_discrete, two_species_eig_mp
 
 import memdiff
 from memdiff import analysis, exact, kernels
@@ -59,26 +60,6 @@ def assert_rel(got, ref, rel, floor=1e-280):
 
 
 # --- references: mpmath at 700 digits, the naive formulas --------------------------------
-
-
-def two_species_eig_mp(x, T, a0, b0, beta, Da):
-    """Mode of the two-species system from its eigen-decomposition (quadratic formula)."""
-    with mp.workdps(DPS):
-        x, T, beta, k = mp.mpf(x), mp.mpf(T), mp.mpf(beta), 1 / mp.mpf(Da)
-        tr, det = -(x + k + beta * k), x * beta * k
-        sq = mp.sqrt(tr * tr - 4 * det)
-        lams = ((tr + sq) / 2, (tr - sq) / 2)
-        (p, q), (r, s) = [(beta * k, x + k + lam) for lam in lams]
-        den = p * s - q * r
-        c1 = (mp.mpf(a0) * s - r * mp.mpf(b0)) / den
-        c2 = (p * mp.mpf(b0) - q * mp.mpf(a0)) / den
-        e1, e2 = _exp(lams[0] * T), _exp(lams[1] * T)
-        return c1 * e1 * p + c2 * e2 * r, c1 * e1 * q + c2 * e2 * s
-
-
-def _exp(u):
-    """e^u, with e^u = 0 below u = -1e5 (far below anything a double holds, and fast)."""
-    return mp.mpf(0) if u < -100_000 else mp.exp(u)
 
 
 def paper_modes_mp(x, T, beta, Da):
