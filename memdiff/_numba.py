@@ -373,20 +373,14 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, h, alpha, D_alpha, weights, rates, sour
     # step, and hist its sum: one sweep over U per step then does both the update of step n and
     # the history of step n+1, V <- e^{-s tau_{n+1}} (V + gain_n F^n), hist += w V. At the ends of
     # a chunk U is the undecayed history, as saved in checkpoints; the first step of a chunk
-    # decays it (V = e^{-s tau} U, the same rounding as inside a chunk) and the last one does not,
-    # so chunking does not change a bit. Sweeps are node-outer, face-inner, along memory.
+    # decays it (the same sweep with gain 0) and the last one does not (decay 1), so chunking
+    # does not change a value. All three are :func:`_soe_sweep`.
     tau = h if h > 0.0 else t[n0 + 1] - t[n0]
     _soe_decay(rates, tau, decay, gain)
-    for i in range(n - 1):
-        hist[i] = 0.0
-    for m in range(M):
-        dm = decay[m]
-        wm = weights[m]
-        Um = U[m]
-        for i in range(n - 1):
-            v = dm * Um[i]
-            Um[i] = v
-            hist[i] += wm * v
+    zeros = np.zeros(M)
+    flux[:] = 0.0
+    _soe_sweep(U, decay, zeros, flux, weights, hist)  # V = e^{-s tau} (U + 0)
+    ones = np.ones(M)
     for step in range(n0, n1):
         tau = h if h > 0.0 else t[step + 1] - t[step]
         if tau != last_tau:
@@ -400,11 +394,7 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, h, alpha, D_alpha, weights, rates, sour
             hist[i] *= scale
         total = _flux_step(c, g_prev, hist, off, dz, cp, inv, source, step - n0 if source.shape[0] else -1, flux, rhs, delta)
         if step == n1 - 1:
-            for m in range(M):
-                gm = gain[m]
-                Um = U[m]
-                for i in range(n - 1):
-                    Um[i] = Um[i] + gm * flux[i]
+            _soe_sweep(U, ones, gain, flux, weights, hist)  # U = V + gain F: undecayed at the chunk's end
         else:
             tau_next = h if h > 0.0 else t[step + 2] - t[step + 1]
             if tau_next == tau:
@@ -412,22 +402,30 @@ def run_soe(c, g_prev, U, n0, n1, dz, t, h, alpha, D_alpha, weights, rates, sour
                 gain_next[:] = gain
             else:
                 _soe_decay(rates, tau_next, decay_next, gain_next)
-            for i in range(n - 1):
-                hist[i] = 0.0
-            for m in range(M):
-                dn = decay_next[m]
-                gm = gain[m]
-                wm = weights[m]
-                Um = U[m]
-                for i in range(n - 1):
-                    v = dn * (Um[i] + gm * flux[i])
-                    Um[i] = v
-                    hist[i] += wm * v
+            _soe_sweep(U, decay_next, gain, flux, weights, hist)
             decay[:] = decay_next
             gain[:] = gain_next
         if not np.isfinite(total):
             return step + 1
     return OK
+
+
+@njit(cache=True, inline="always")
+def _soe_sweep(U, decay, gain, flux, weights, hist):
+    """The one sweep over the SOE history: ``U_m <- decay_m (U_m + gain_m F)`` and
+    ``hist = sum_m w_m U_m`` of the result, node-outer and face-inner (along memory)."""
+    F = flux.size
+    for i in range(F):
+        hist[i] = 0.0
+    for m in range(U.shape[0]):
+        dm = decay[m]
+        gm = gain[m]
+        wm = weights[m]
+        Um = U[m]
+        for i in range(F):
+            v = dm * (Um[i] + gm * flux[i])
+            Um[i] = v
+            hist[i] += wm * v
 
 
 @njit(cache=True, inline="always")
