@@ -219,8 +219,8 @@ def _check_config(f: Fields, cfg: dict, archive: Archive) -> dict:
     if scheme not in schemes.available(kernel):
         f.fail("config.scheme", f"a scheme for kernel {name!r} ({', '.join(schemes.available(kernel))})", scheme)
     if cfg["tol"] is not None:
-        if scheme != "soe":
-            f.fail("config.tol", f"null for scheme {scheme!r} (a tolerance is the soe scheme's)", cfg["tol"])
+        if "tol" not in schemes.get(scheme).options:
+            f.fail("config.tol", f"null for scheme {scheme!r} (it takes no tolerance; soe does)", cfg["tol"])
         f.real("config.tol", cfg["tol"], lo=SOE_MIN_TOL, hi=1.0, hi_open=True)
     if "state_c" not in archive.headers:
         raise f.error("state_c", "present", "no such field")
@@ -253,16 +253,15 @@ def _state_shapes(f: Fields, cfg: dict, tg: TimeGrid) -> dict:
     cls = schemes.get(scheme)
     if not tg.is_uniform and not cls.graded:
         raise f.error("t", f"uniform step times for scheme {scheme!r}", "non-uniform steps")
-    options = {}
-    if "tol" in cls.options:
-        tol = cls.default_tol if cfg["tol"] is None else cfg["tol"]
-        _check_soe_size(f, cfg, tg, tol)
-        options["tol"] = tol
+    options = {} if cfg["tol"] is None else {"tol": cfg["tol"]}
+    if issubclass(cls, schemes.SOEScheme):  # its sum of exponentials is built to know its state's size
+        _check_soe_size(f, cfg, tg, options.get("tol", cls.default_tol))
     try:
         return cls.state_shapes(kernel, cfg["n_cells"], tg, **options)
     except (ValueError, ArithmeticError) as exc:
-        if options:
-            raise f.error("config.tol", "a tolerance the sum of exponentials can meet", f"{options['tol']!r} ({exc})") from None
+        if issubclass(cls, schemes.SOEScheme):
+            tol = options.get("tol", cls.default_tol)
+            raise f.error("config.tol", "a tolerance the sum of exponentials can meet", f"{tol!r} ({exc})") from None
         raise f.error("config.scheme", "a scheme whose state a checkpoint can restore", f"{scheme!r} ({exc})") from None
 
 

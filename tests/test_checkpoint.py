@@ -300,7 +300,7 @@ CONFIG_CASES = [  # (scheme, config entries changed, what the message says)
     ("gl", dict(scheme="nope"), r"'config.scheme': must be one of 'exponential', 'gl', 'l1', 'product', 'soe', got 'nope'$"),
     ("exponential", dict(scheme="gl"), r"'config.scheme': must be a scheme for kernel 'jeffreys' \(exponential, product\), "
                                        r"got 'gl'$"),
-    ("gl", dict(tol=1e-8), r"'config.tol': must be null for scheme 'gl' \(a tolerance is the soe scheme's\), got 1e-08$"),
+    ("gl", dict(tol=1e-8), r"'config.tol': must be null for scheme 'gl' \(it takes no tolerance; soe does\), got 1e-08$"),
     ("soe", dict(tol=1e-15), r"'config.tol': must be a finite number >= 1e-14 and < 1, got 1e-15$"),
     ("soe", dict(tol=1.0), r"'config.tol': must be a finite number >= 1e-14 and < 1, got 1.0$"),
     ("gl", dict(n_cells=1), r"'config.n_cells': must be an integer >= 2, got 1$"),

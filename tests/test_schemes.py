@@ -271,3 +271,34 @@ def test_the_recipes_of_docs_architecture_run():
             schemes.unregister("backward_euler")
         if "maxwell" in kernels.available():
             kernels.unregister("maxwell")
+
+
+def test_a_scheme_with_its_own_tol_option_checkpoints_and_resumes(tmp_path):
+    """The checkpoint reader treats tol as the scheme's declared option, not as a sign of soe (whose
+    sum-of-exponentials size checks it ran on any scheme with a tol, on a kernel without a power law)."""
+
+    class Tolerant(BackwardEuler):
+        name = "tolerant_test"
+        options = ("tol",)
+
+        def __init__(self, kernel, grid, time_grid, c, *, tol=None, **kwargs):
+            super().__init__(kernel, grid, time_grid, c, **kwargs)
+            self.tol = 1e-6 if tol is None else tol
+
+        @property
+        def settings(self):
+            return {"tol": self.tol}
+
+    schemes.register(Tolerant)
+    try:
+        kern = kernels.Fickian(0.3)
+        full = memdiff.solve(kern, GRID, C0, t_final=0.3, dt=0.01, scheme=Tolerant.name, tol=1e-4)
+        assert full.tol == 1e-4
+        path = tmp_path / "run.ckpt"
+        memdiff.solve(kern, GRID, C0, t_final=0.3, dt=0.01, scheme=Tolerant.name, tol=1e-4, checkpoint=path,
+                      checkpoint_every=10)
+        resumed = memdiff.resume(path, checkpoint=tmp_path / "again.ckpt")
+        assert resumed.tol == 1e-4
+        np.testing.assert_array_equal(resumed.c, full.c)
+    finally:
+        schemes.unregister(Tolerant.name)
