@@ -72,14 +72,23 @@ def _sweeps(x, cp, inv, lower):
 
     The matrix is symmetric, so the forward multipliers lower/pivot_i are ``cp[i]``
     (upper/pivot_i) except in the last row: each sweep is then one multiply-add per cell on
-    the critical path, ``x_i <- x_i - cp_i x_{i-1}``, which the loops' ``fastmath=FMA`` fuses."""
+    the critical path, ``x_i <- x_i - cp_i x_{i-1}``, which the loops' ``fastmath=FMA`` fuses.
+    The value of the previous cell is carried in a register: reloading ``x[i+1]`` from the
+    store just made puts store-to-load forwarding on that path (the backward sweep ran at
+    less than half the forward one's speed)."""
     n = x.size
+    if n == 1:
+        return
+    prev = x[0]
     for i in range(1, n - 1):
-        x[i] = x[i] - cp[i] * x[i - 1]
-    if n > 1:
-        x[n - 1] = x[n - 1] - (lower * inv[n - 1]) * x[n - 2]
-    for i in range(n - 2, -1, -1):
-        x[i] = x[i] - cp[i] * x[i + 1]
+        prev = x[i] - cp[i] * prev
+        x[i] = prev
+    nxt = x[n - 1] - (lower * inv[n - 1]) * prev
+    x[n - 1] = nxt
+    for j in range(n - 1):
+        i = n - 2 - j
+        nxt = x[i] - cp[i] * nxt
+        x[i] = nxt
 
 
 @njit(cache=True, inline="always")
@@ -236,37 +245,45 @@ def run_exponential(c, g_prev, H, delta_prev, n0, n1, dz, t, h, n_euler, local, 
             else:
                 for f in range(n - 1):
                     hf[f] += wm * (dm * Hm[f] + pm * g_prev[f])
-        # lag delta^{n-1} + div(w hf + off g^{n-1}) + w s^n, divided by the pivots (_sweeps finishes
-        # the solve); the flux of the face on the left is carried from the previous cell
+        # lag delta^{n-1} + div(w hf + off g^{n-1}) + w s^n, divided by the pivots, and the forward
+        # sweep of the solve in the same pass (the flux of the face on the left and the eliminated
+        # value of the cell on the left carried in registers) ...
         left = 0.0
+        prev = 0.0
+        row = step - n0
+        for i in range(n - 1):
+            right = w * hf[i] + off * g_prev[i]
+            b = lag * delta_prev[i] + (right - left) * inv_dz
+            if has_source:
+                b += w * source[row, i]
+            prev = b * inv[i] - cp[i] * prev
+            delta_prev[i] = prev
+            left = right
+        b = lag * delta_prev[n - 1] + (0.0 - left) * inv_dz
         if has_source:
-            row = step - n0
-            for i in range(n - 1):
-                right = w * hf[i] + off * g_prev[i]
-                delta_prev[i] = (lag * delta_prev[i] + (right - left) * inv_dz + w * source[row, i]) * inv[i]
-                left = right
-            delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - left) * inv_dz + w * source[row, n - 1]) * inv[n - 1]
-        else:
-            for i in range(n - 1):
-                right = w * hf[i] + off * g_prev[i]
-                delta_prev[i] = (lag * delta_prev[i] + (right - left) * inv_dz) * inv[i]
-                left = right
-            delta_prev[n - 1] = (lag * delta_prev[n - 1] + (0.0 - left) * inv_dz) * inv[n - 1]
-        _sweeps(delta_prev, cp, inv, lower)
-        c[0] += delta_prev[0]
-        for f in range(n - 1):
-            c[f + 1] += delta_prev[f + 1]
-            g[f] = (c[f + 1] - c[f]) * inv_dz
+            b += w * source[row, n - 1]
+        nxt = b * inv[n - 1] - (lower * inv[n - 1]) * prev
+        delta_prev[n - 1] = nxt
+        # ... then the backward sweep, the new c, its gradient and the sum for the finiteness check
+        right_c = c[n - 1] + nxt
+        c[n - 1] = right_c
+        total = right_c
+        for j in range(n - 1):
+            i = n - 2 - j
+            nxt = delta_prev[i] - cp[i] * nxt
+            delta_prev[i] = nxt
+            ci = c[i] + nxt
+            c[i] = ci
+            g[i] = (right_c - ci) * inv_dz
+            right_c = ci
+            total += ci
         for m in range(M):
             dm, p1, p0 = decay[m], phi1[m], phi0[m]
             Hm = H[m]
             for f in range(n - 1):
                 Hm[f] = dm * Hm[f] + p1 * g_prev[f] + p0 * g[f]
-        total = 0.0
         for f in range(n - 1):
             g_prev[f] = g[f]
-            total += c[f]
-        total += c[n - 1]
         if not np.isfinite(total):
             return step + 1
     return OK
