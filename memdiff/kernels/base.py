@@ -92,6 +92,20 @@ class MemoryKernel(ABC):
         """The exact exponential-sum form of the regular part, if there is one."""
         return None
 
+    def laplace(self, s) -> np.ndarray:
+        r"""The Laplace transform :math:`\hat K(s) = \int_0^\infty e^{-st} K(t)\,dt`, local part
+        included (:math:`2D_\text{loc}\delta` gives :math:`D_\text{loc}`, half of the delta falling
+        inside [0, t]), for complex ``s``: in the right half-plane, and continued analytically into
+        the plane cut along the negative real axis where the numerical inversions of
+        :mod:`memdiff.exact` evaluate it. Optional: a kernel without it raises NotImplementedError,
+        and the Laplace-exact references (:func:`memdiff.exact.laplace_modes`) refuse it."""
+        raise NotImplementedError(f"{type(self).__name__} has no Laplace transform (MemoryKernel.laplace is optional)")
+
+    @property
+    def has_laplace(self) -> bool:
+        """Whether :meth:`laplace` is implemented (overridden from :class:`MemoryKernel`)."""
+        return type(self).laplace is not MemoryKernel.laplace
+
     @property
     def riemann_liouville(self) -> RiemannLiouville | None:
         """The Riemann-Liouville form of the flux, if the kernel is a pure power law."""

@@ -42,6 +42,10 @@ class Fickian(MemoryKernel):
     def exponential_sum(self) -> ExponentialSum:
         return ExponentialSum(np.zeros(0), np.zeros(0))
 
+    def laplace(self, s) -> np.ndarray:
+        """:math:`\\hat K(s) = D`."""
+        return np.full(np.shape(s), complex(self.D))
+
 
 @register
 @dataclass(frozen=True, repr=False)
@@ -93,6 +97,12 @@ class Jeffreys(MemoryKernel):
     def exponential_sum(self) -> ExponentialSum:
         return ExponentialSum(np.array([-self.D * self.k]), np.array([self.k * (1.0 + self.beta)]))
 
+    def laplace(self, s) -> np.ndarray:
+        """:math:`\\hat K(s) = D\\,(s + k\\beta)/(s + k(1+\\beta))`, formed as
+        :math:`D - Dk/(s + k(1+\\beta))` (no cancellation for large s)."""
+        s = np.asarray(s, dtype=complex)
+        return self.D - self.D * self.k / (s + self.k * (1.0 + self.beta))
+
     @property
     def D_F(self) -> float:
         """Long-time (Fickian-limit) diffusivity :math:`D\\beta/(1+\\beta)`."""
@@ -133,6 +143,11 @@ class PowerLaw(MemoryKernel):
     @property
     def riemann_liouville(self) -> RiemannLiouville:
         return RiemannLiouville(self.D_alpha, self.alpha)
+
+    def laplace(self, s) -> np.ndarray:
+        """:math:`\\hat K(s) = D_\\alpha s^{1-\\alpha}` (principal branch, cut along the negative axis)."""
+        s = np.asarray(s, dtype=complex)
+        return self.D_alpha * s ** (1.0 - self.alpha)
 
     @property
     def integrable(self) -> bool:
