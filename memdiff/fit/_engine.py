@@ -153,5 +153,5 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
         stderr=frozen_mapping(stderr), cov=cov, free=free, fixed=tuple(fixed), fitted=f, residuals=resid,
         chi2=chi2, loglike=float(loglike), n_data=int(n), n_params=int(k), aic=aic, aicc=aicc, bic=bic,
         sigma_hat=sigma_hat, scale=scale, success=bool(best.success), message=str(best.message),
-        nfev=int(best.nfev), kernel_class=model.cls,
+        nfev=int(best.nfev), kernel_class=model.cls, constants=frozen_mapping(dict(model.constants)),
     )

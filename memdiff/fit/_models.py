@@ -27,9 +27,12 @@ class Model:
     names: tuple[str, ...]
     bounds: tuple[tuple[float, float], ...]
     p0: dict | None
+    #: parameters that are not numbers (a MobileImmobile kernel's bed law), held at the values of
+    #: the instance the model was made from
+    constants: dict = dataclasses.field(default_factory=dict)
 
     def kernel(self, values) -> MemoryKernel:
-        return self.cls(**dict(zip(self.names, values)))
+        return self.cls(**self.constants, **dict(zip(self.names, values)))
 
 
 def resolve(model, p0=None) -> Model:
@@ -52,7 +55,14 @@ def resolve(model, p0=None) -> Model:
     if not dataclasses.is_dataclass(cls) or not [f for f in dataclasses.fields(cls) if f.init]:
         raise ValueError(f"model {name!r} declares no parameters: a fitted kernel must be a dataclass "
                          "whose fields are its parameters")
-    names = tuple(f.name for f in dataclasses.fields(cls) if f.init)
+    fields = [f for f in dataclasses.fields(cls) if f.init]
+    names = tuple(f.name for f in fields if _numeric(f))
+    others = [f.name for f in fields if not _numeric(f)]
+    if others and instance is None:
+        raise ValueError(f"model {name!r} has parameters that are not numbers ({', '.join(others)}): pass an "
+                         f"instance (e.g. {cls.__name__}(...)), whose {', '.join(others)} stay fixed while "
+                         f"{', '.join(names)} are fitted")
+    constants = {n: getattr(instance, n) for n in others}
     declared = getattr(cls, "parameter_bounds", {}) or {}
     bounds = tuple(tuple(map(float, declared.get(n, (-math.inf, math.inf)))) for n in names)
     start = None
@@ -60,7 +70,12 @@ def resolve(model, p0=None) -> Model:
         start = {n: float(getattr(instance, n)) for n in names}
     if p0 is not None:
         start = {**(start or {}), **_start_from(p0, names, name)}
-    return Model(name=name, cls=cls, names=names, bounds=bounds, p0=start)
+    return Model(name=name, cls=cls, names=names, bounds=bounds, p0=start, constants=constants)
+
+
+def _numeric(field) -> bool:
+    """Whether a kernel's dataclass field is a number (fitted) rather than an object (held fixed)."""
+    return field.type in (float, int, "float", "int")
 
 
 def _start_from(p0, names, model_name) -> dict:

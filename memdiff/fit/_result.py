@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -72,10 +73,12 @@ class FitResult:
     message: str
     nfev: int
     kernel_class: type | None = None
+    #: the model's parameters that were not fitted because they are not numbers (a bed law)
+    constants: Mapping = dataclasses.field(default_factory=dict)
 
     def kernel(self) -> MemoryKernel:
         """The fitted kernel, e.g. ``Jeffreys(D=..., k=..., beta=...)``."""
-        return self.kernel_class(**self.params)
+        return self.kernel_class(**self.constants, **self.params)
 
     def predict_msd(self, t) -> np.ndarray:
         """The fitted model's MSD at ``t`` (:func:`memdiff.analysis.msd_kernel`)."""
