@@ -10,6 +10,9 @@ default 1000) and ``sigma`` (Lanczos σ-factors, for plots; default False).
 :func:`fickian_pulse`      Eq. (18) (``cd_exact_soln_pulse_Da0``)
 :func:`fractional_pulse`   unit band under Eq. (25) (``tfrac_de``)
 :func:`mittag_leffler`     E_{α,β}(z)
+:func:`laplace_modes`      m(t)/m(0) per mode, any kernel with ``laplace``
+:func:`pulse`              unit band in [-L, L], any kernel with ``laplace``
+:func:`invert_laplace`     f(t) from F(s), many times and columns at once
 =========================  ==========================================================
 
 The per-mode functions (``two_species_modes``, ``paper_modes``, ``heat_modes``,
@@ -21,6 +24,7 @@ from ._mittag_leffler import mittag_leffler
 from .fickian import fickian_pulse, heat_modes
 from .fractional import fractional_modes, fractional_pulse
 from .jeffreys import TwoSpeciesPulse, paper_modes, paper_pulse, two_species_modes, two_species_pulse
+from .laplace import invert_laplace, laplace_modes, pulse
 
 __all__ = [
     "TwoSpeciesPulse",
@@ -28,9 +32,12 @@ __all__ = [
     "fractional_modes",
     "fractional_pulse",
     "heat_modes",
+    "invert_laplace",
+    "laplace_modes",
     "mittag_leffler",
     "paper_modes",
     "paper_pulse",
+    "pulse",
     "two_species_modes",
     "two_species_pulse",
 ]
