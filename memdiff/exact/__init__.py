@@ -13,6 +13,7 @@ default 1000) and ``sigma`` (Lanczos σ-factors, for plots; default False).
 :func:`laplace_modes`      m(t)/m(0) per mode, any kernel with ``laplace``
 :func:`pulse`              unit band in [-L, L], any kernel with ``laplace``
 :func:`invert_laplace`     f(t) from F(s), many times and columns at once
+:func:`renewal_modes`      per-mode mobile and bed amplitudes, renewal model (§6)
 =========================  ==========================================================
 
 The per-mode functions (``two_species_modes``, ``paper_modes``, ``heat_modes``,
@@ -25,6 +26,7 @@ from .fickian import fickian_pulse, heat_modes
 from .fractional import fractional_modes, fractional_pulse
 from .jeffreys import TwoSpeciesPulse, paper_modes, paper_pulse, two_species_modes, two_species_pulse
 from .laplace import invert_laplace, laplace_modes, pulse
+from .renewal import renewal_modes
 
 __all__ = [
     "TwoSpeciesPulse",
@@ -38,6 +40,7 @@ __all__ = [
     "paper_modes",
     "paper_pulse",
     "pulse",
+    "renewal_modes",
     "two_species_modes",
     "two_species_pulse",
 ]
