@@ -5,6 +5,9 @@ Two microscopic models whose densities are the continuum models of memdiff:
 * :func:`two_state` -- each grain is mobile (Brownian, diffusivity D) or frozen, and
   switches mobile -> frozen at rate k and back at rate kβ: the two-species model of
   Eq. (1) (``react_diff``), whose mobile/frozen densities are c_d/c_nd.
+* :func:`renewal` -- the mobile-immobile renewal model (``DESIGN.md`` §6): exponential (or any)
+  flowing-layer stays alternating with bed stays drawn from a :mod:`memdiff.residence` law, whose
+  mobile concentration obeys the memory-flux equation with :class:`memdiff.kernels.MobileImmobile`.
 * :func:`ctrw` -- a continuous-time random walk with Mittag-Leffler waiting times and
   Gaussian jumps, whose density converges (as the time scale τ -> 0) to the
   time-fractional model Eq. (25) (``tfrac_de``).
@@ -39,7 +42,7 @@ import numpy as np
 from . import _backend, _validate
 from .grid import Grid
 
-__all__ = ["ParticleSample", "ctrw", "two_state"]
+__all__ = ["ParticleSample", "ctrw", "renewal", "two_state"]
 
 SPECIES = ("all", "mobile", "frozen")
 EXPECTED_JUMPS = 1000  # the default tau of ctrw gives this many jumps by max(t)
@@ -65,6 +68,15 @@ CTRW_MAX_EVENTS = 2.5e9
 #: events per call of the compiled loop (~1 s): between calls Python sees Ctrl-C
 TWO_STATE_CHUNK_EVENTS = 30_000_000
 CTRW_CHUNK_EVENTS = 4_000_000
+#: renewal (a NumPy loop, one pass per stay over the grains still running): events per second and
+#: seconds per pass measured, the warning and refusal levels in seconds, and the grain x output-time
+#: pairs handled per block of grains (bounds the temporaries)
+RENEWAL_RATE = 1e7
+RENEWAL_PASS_SECONDS = 1e-4
+RENEWAL_WARN_SECONDS = 60.0
+RENEWAL_MAX_SECONDS = 600.0
+RENEWAL_BLOCK_PAIRS = 4_000_000
+RENEWAL_STARTS = ("equilibrium", "mobile")
 #: with walls, the rms displacement over one output interval may be at most this many L:
 #: beyond it the folded positions carry a rounding error above ~1e-10 L
 MAX_SPREAD_PER_INTERVAL = 1e6
@@ -77,7 +89,7 @@ class ParticleSample:
     Attributes
     ----------
     model : str
-        ``"two_state"`` or ``"ctrw"``.
+        ``"two_state"``, ``"renewal"`` or ``"ctrw"``.
     t : ndarray, shape (n_t,)
         Output times (non-decreasing, >= 0).
     x : ndarray, shape (n_t, n_particles)
@@ -85,11 +97,12 @@ class ParticleSample:
     x0 : ndarray, shape (n_particles,)
         Positions at t = 0.
     mobile : ndarray of bool, shape (n_t, n_particles), or None
-        State at each output time (``two_state``); None for ``ctrw``.
+        State at each output time (``two_state``, ``renewal``; False is frozen, in the bed); None for ``ctrw``.
     L : float
         Half-length of the tumbler; ``math.inf`` for the free line.
     params : Mapping
-        The model parameters, read-only (``D, k, beta`` or ``alpha, D_alpha, tau, jump_std``).
+        The model parameters, read-only (``D, k, beta``; ``D, k, bed, flowing, start``; or
+        ``alpha, D_alpha, tau, jump_std``).
     seed : int, numpy.random.Generator or None
         The ``seed`` passed in.
 
@@ -333,6 +346,186 @@ def ctrw(n_particles, *, alpha, D_alpha, t, L=1.0, x0=0.0, seed=None, tau=None, 
     return _sample("ctrw", t, x, x0, None, L, params, seed)
 
 
+def renewal(n_particles, *, D, k, bed, t, L=1.0, x0=0.0, start="equilibrium", seed=None, flowing=None) -> ParticleSample:
+    r"""Grains alternating between the flowing layer and the bed (``DESIGN.md`` §6).
+
+    A grain in the flowing layer (mobile) diffuses with diffusivity D and stays there an
+    :math:`\mathrm{Exp}(k)` time (or a time drawn from ``flowing``); then it rests in the bed
+    (frozen) for a time drawn from ``bed``, and so on, all stays independent. From the
+    equilibrium start the mobile concentration obeys the memory-flux equation exactly with
+    :math:`\hat K(s) = D/(1 + k\hat\Phi_b(s))` (:class:`memdiff.kernels.MobileImmobile`), and
+    on the free line every finite-mean bed law gives
+
+    .. math::
+
+        \langle (x-x_0)^2\rangle = 2D_F t,\qquad D_F = \frac{D}{1 + k\bar\tau_b}
+        \quad\Big(\frac{D\,\bar\tau_f}{\bar\tau_f + \bar\tau_b}\text{ with a flowing law}\Big).
+
+    The exact per-mode reference is :func:`memdiff.exact.renewal_modes`. An exponential bed law
+    of mean 1/(kβ) is :func:`two_state` with the same D, k, β.
+
+    Parameters
+    ----------
+    n_particles : int
+        Number of grains (>= 1).
+    D : float
+        Diffusivity in the flowing layer (> 0).
+    k : float or None
+        Rate of leaving the flowing layer (> 0): its stays are :math:`\mathrm{Exp}(k)`. With
+        ``flowing`` given, None (or 1/flowing.mean, accepted as a check).
+    bed : memdiff.residence.ResidenceLaw
+        Law of the bed stays (any law; an infinite mean needs ``start="mobile"``).
+    t : float or 1-D array_like
+        Output times, non-decreasing, >= 0.
+    L, x0, seed
+        As in :func:`two_state`.
+    start : {"equilibrium", "mobile"}
+        ``"equilibrium"``: each grain mobile with probability
+        :math:`\bar\tau_f/(\bar\tau_f + \bar\tau_b)` (= 1/(1 + kτ̄_b)), in the middle of a stay:
+        its remaining time is drawn from the forward-recurrence law :math:`\Phi(t)/\bar\tau`
+        of its state (``sample_residual``; Exp(k) again in the layer). Needs finite means.
+        ``"mobile"``: every grain has just entered the layer (the only start for a bed law of
+        infinite mean, which never reaches equilibrium).
+    flowing : memdiff.residence.ResidenceLaw or None
+        Law of the flowing-layer stays instead of Exp(k); it must have a finite mean (a layer
+        transit is short), and k = 1/flowing.mean.
+
+    Returns
+    -------
+    ParticleSample
+        ``model="renewal"``, ``mobile`` the states at the output times (False: in the bed);
+        ``params`` holds ``D, k, bed, flowing, start`` (k = 1/flowing.mean with a flowing law).
+
+    Notes
+    -----
+    Exact in time, like :func:`two_state`: the position is the Brownian motion run on the
+    grain's accumulated mobile time, :math:`y(t_j) = y_0 + W(2D\,M(t_j))`. The stays are drawn
+    one after the other, vectorised over the grains whose stay begins by max(t) (one NumPy pass
+    per stay), giving :math:`M(t_j)`; then
+    :math:`y \mathrel{+}= \sqrt{2D(M(t_j) - M(t_{j-1}))}\,\xi_j` and the fold onto [-L, L]
+    (reflecting walls). A stay that ends exactly at an output time counts as over (the state
+    is right-continuous). The laws' ``sample(n, rng)`` take the same Generator, so a seed gives
+    the same grains.
+    """
+    from . import residence
+
+    n = _validate.positive_int("n_particles", n_particles)
+    D = _validate.positive("D", D)
+    if not isinstance(bed, residence.ResidenceLaw):
+        raise TypeError(f"bed must be a memdiff.residence.ResidenceLaw, got {bed!r}")
+    if flowing is None:
+        if k is None:
+            raise ValueError("k must be a finite number > 0 (the rate of leaving the flowing layer) when flowing is None, "
+                             "got None")
+        k = _validate.positive("k", k)
+        mean_f = 1.0 / k
+    else:
+        if not isinstance(flowing, residence.ResidenceLaw):
+            raise TypeError(f"flowing must be None or a memdiff.residence.ResidenceLaw, got {flowing!r}")
+        mean_f = float(flowing.mean)
+        if not (math.isfinite(mean_f) and mean_f > 0):
+            raise ValueError(f"flowing must have a finite mean > 0 (a flowing-layer transit is short), got {flowing!r} "
+                             f"with mean {mean_f!r}")
+        if k is not None:
+            k_value = _validate.positive("k", k)
+            if not math.isclose(k_value, 1.0 / mean_f, rel_tol=1e-12):
+                raise ValueError(f"k must be None or 1/flowing.mean = {1.0 / mean_f!r} with a flowing law (its stays "
+                                 f"replace Exp(k)), got {k!r}")
+        k = 1.0 / mean_f
+    t = _times(t)
+    L = _half_length(L)
+    x0 = _initial_positions(x0, n, L)
+    mean_b = float(bed.mean)
+    if start not in RENEWAL_STARTS:
+        raise ValueError(f"start must be one of {', '.join(map(repr, RENEWAL_STARTS))}, got {start!r}")
+    if start == "equilibrium" and not math.isfinite(mean_b):
+        raise ValueError(f"start='equilibrium' needs a bed law of finite mean, got {bed!r} with mean {mean_b!r}: it has "
+                         "no equilibrium (the grains age); use start='mobile'")
+    _check_renewal_cost(n, D, mean_f, mean_b, t, L)
+    rng = _generator(seed)
+
+    def layer(count, residual=False):
+        if flowing is None:
+            return rng.standard_exponential(count) * mean_f  # memoryless: the residual stay is Exp(k) again
+        return np.asarray(flowing.sample_residual(count, rng) if residual else flowing.sample(count, rng), dtype=float)
+
+    def rest(count, residual=False):
+        return np.asarray(bed.sample_residual(count, rng) if residual else bed.sample(count, rng), dtype=float)
+
+    x = np.empty((t.size, n))
+    mobile = np.empty((t.size, n), dtype=np.bool_)
+    block = max(1, RENEWAL_BLOCK_PAIRS // t.size)
+    for first in range(0, n, block):
+        _renewal_block(x, mobile, first, min(n, first + block), t, start, mean_f, mean_b, layer, rest, rng)
+    # x holds M(t_j) now; walk the unfolded Brownian coordinate through the mobile-time increments
+    walls = math.isfinite(L)
+    y = x0.copy()
+    before = np.zeros(n)
+    for j in range(t.size):
+        now = x[j].copy()
+        y += np.sqrt(2.0 * D * (now - before)) * rng.standard_normal(n)
+        before = now
+        if walls:
+            x[j], y = _fold(y, L)
+        else:
+            x[j] = y
+    params = {"D": D, "k": k, "bed": bed, "flowing": flowing, "start": start}
+    return _sample("renewal", t, x, x0, mobile, L, params, seed)
+
+
+def _renewal_block(M, mobile, lo, hi, t, start, mean_f, mean_b, layer, rest, rng) -> None:
+    """Fill ``M[:, lo:hi]`` with each grain's mobile time by each output time and ``mobile[:, lo:hi]``
+    with its state, one vectorised pass per stay over the grains whose stay begins by max(t).
+
+    Each grain remembers its first output time not yet filled, ``t[nxt]`` (>= the beginning of its
+    stay), so a pass that ends no stay after an output time costs a gather and a compare."""
+    n_t = t.size
+    t_final = float(t[-1])
+    count = hi - lo
+    M_block = np.empty((count, n_t))  # grain-major: a grain's outputs are contiguous
+    state_block = np.empty((count, n_t), dtype=np.bool_)
+    M_flat, state_flat = M_block.reshape(-1), state_block.reshape(-1)
+    if start == "mobile":
+        state = np.ones(count, dtype=np.bool_)
+        duration = layer(count)
+    else:
+        state = rng.random(count) < mean_f / (mean_f + mean_b)
+        duration = np.empty(count)
+        duration[state] = layer(int(state.sum()), residual=True)
+        duration[~state] = rest(int(count - state.sum()), residual=True)
+    grain = np.arange(count)
+    nxt = np.zeros(count, dtype=np.intp)
+    begin = np.zeros(count)  # when the current stay began
+    m_begin = np.zeros(count)  # the mobile time by then
+    while grain.size:
+        end = begin + duration
+        sees = np.flatnonzero(end > t[nxt])  # the stays [begin, end) that contain output times
+        if sees.size:
+            first = nxt[sees]
+            after = np.searchsorted(t, end[sees], side="left")
+            seen = after - first
+            owner = np.repeat(sees, seen)
+            j = np.repeat(first - np.cumsum(seen) + seen, seen) + np.arange(owner.size)
+            where = grain[owner] * n_t + j
+            now = state[owner]
+            M_flat[where] = m_begin[owner] + np.where(now, t[j] - begin[owner], 0.0)
+            state_flat[where] = now
+            nxt[sees] = after
+        m_begin = m_begin + np.where(state, duration, 0.0)
+        going = end <= t_final  # another stay begins by max(t)
+        if not going.all():
+            keep = np.flatnonzero(going)
+            grain, state, end, m_begin, nxt = grain[keep], state[keep], end[keep], m_begin[keep], nxt[keep]
+        state = ~state
+        begin = end
+        duration = np.empty(grain.size)
+        n_layer = int(state.sum())
+        duration[state] = layer(n_layer)
+        duration[~state] = rest(grain.size - n_layer)
+    M[:, lo:hi] = M_block.T
+    mobile[:, lo:hi] = state_block.T
+
+
 # -- argument checks ----------------------------------------------------------------
 
 
@@ -458,6 +651,47 @@ def _check_ctrw_cost(n, alpha, D_alpha, tau, t, L) -> None:
     with np.errstate(over="ignore"):
         spread = math.sqrt(2.0 * D_alpha * float(np.power(gap, alpha)) / math.gamma(1.0 + alpha))
     _check_spread("ctrw", spread, gap, L)
+
+
+def _check_renewal_cost(n, D, mean_f, mean_b, t, L) -> None:
+    """Expected stays per grain by max(t): two per cycle of mean length τ̄_f + τ̄_b, plus the two
+    it starts in; with an infinite-mean bed at most two per flowing stay, 2 (1 + max(t)/τ̄_f).
+    The NumPy loop makes one pass per stay over the grains still running, so the time is
+    ``events / RENEWAL_RATE`` plus ``RENEWAL_PASS_SECONDS`` per pass (the longest grain's stays)."""
+    t_max = float(t.max())
+    cycle = mean_f + mean_b
+    per_grain = 2.0 + 2.0 * t_max / (cycle if math.isfinite(cycle) else mean_f)
+    events = n * (per_grain + t.size)
+    blocks = math.ceil(n / max(1, RENEWAL_BLOCK_PAIRS // t.size))
+    passes = blocks * (per_grain + 6.0 * math.sqrt(per_grain) + 1.0)
+    seconds = events / RENEWAL_RATE + passes * RENEWAL_PASS_SECONDS
+    bound = "at most " if not math.isfinite(cycle) else ""
+    what = (f"renewal: about {events:.3g} events ({n} grains x ({bound}{per_grain:.3g} expected stays + {t.size} output "
+            f"times)) in {passes:.3g} NumPy passes, ~{_seconds(seconds, 1.0)} at the measured {RENEWAL_RATE:.0e} events/s "
+            f"and {RENEWAL_PASS_SECONDS:.0e} s per pass")
+    if per_grain > t.size and math.isfinite(cycle) and t_max > 1e3 * cycle:
+        D_F = D * mean_f / cycle
+        faster = (f"With max(t) = {t_max / cycle:.3g} mean cycles the grains are deep in the exchange limit: all of them "
+                  f"spread as Fickian grains with D_F = D tau_f/(tau_f + tau_b) = {D_F:.6g}, and the per-mode answer is "
+                  "memdiff.exact.renewal_modes; or use fewer grains or longer stays")
+    elif per_grain > t.size:
+        faster = "Use fewer grains or longer stays; memdiff.exact.renewal_modes gives the per-mode answer"
+    else:
+        faster = "Use fewer grains or fewer output times"
+    if not seconds <= RENEWAL_MAX_SECONDS:
+        raise ValueError(f"{what}; the limit is {_seconds(RENEWAL_MAX_SECONDS, 1.0)}. {faster}")
+    if seconds > RENEWAL_WARN_SECONDS:
+        warnings.warn(f"{what}. {faster}", RuntimeWarning, stacklevel=3)  # the caller of renewal
+    gap = _longest_gap(t)
+    _check_spread("renewal", math.sqrt(2.0 * D * gap), gap, L)
+
+
+def _fold(y: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """The fold of the compiled loops for an array: the positions in [-L, L], and y reduced modulo
+    4L into [-L, 3L) for the next step. A y already in [-L, 3L) is kept bit for bit, so a grain
+    that stays in the bed keeps its position exactly."""
+    reduced = np.where((-L <= y) & (y < 3.0 * L), y, np.mod(y + L, 4.0 * L) - L)
+    return np.where(reduced > L, 2.0 * L - reduced, reduced), reduced
 
 
 def _sample(model, t, x, x0, mobile, L, params, seed) -> ParticleSample:
