@@ -226,9 +226,16 @@ class ResidenceLaw(ABC):
     delayed : bool
         True when the law has atoms or bounded support: :math:`\hat\Phi` holds
         :math:`e^{-s\tau}` and grows in the left half-plane.
+    completely_monotone : bool
+        True when :math:`\Phi` is a mixture of decaying exponentials (Exponential,
+        Mittag-Leffler, tempered, Gamma of shape <= 1). Then every pole of the renewal
+        transforms (and of :math:`1/(s + \mu\hat K)`) lies on the negative real axis, where
+        the contour inversion of :mod:`memdiff.exact` is valid, and the kernel's regular part
+        is an exponential sum with real rates; other laws take the Bromwich line.
     """
 
     delayed: ClassVar[bool] = False
+    completely_monotone: ClassVar[bool] = False
     mean: float
 
     # -- what each law defines --
@@ -334,6 +341,8 @@ class Exponential(ResidenceLaw):
         m > 0.
     """
 
+    completely_monotone: ClassVar[bool] = True
+
     mean: float
 
     def __post_init__(self):
@@ -378,6 +387,10 @@ class Gamma(ResidenceLaw):
     mean : float
         m > 0.
     """
+
+    @property
+    def completely_monotone(self) -> bool:  # a mixture of exponentials exactly when shape <= 1
+        return float(self.shape) <= 1.0
 
     shape: float
     mean: float
@@ -587,6 +600,8 @@ class MittagLeffler(ResidenceLaw):
         Time scale > 0.
     """
 
+    completely_monotone: ClassVar[bool] = True
+
     gamma: float
     tau: float
 
@@ -685,6 +700,8 @@ class TemperedPowerLaw(ResidenceLaw):
     cutoff : float
         Tempering time 1/λ > 0.
     """
+
+    completely_monotone: ClassVar[bool] = True
 
     gamma: float
     tau: float
@@ -1069,9 +1086,8 @@ class TumblerBed(ResidenceLaw):
     @classmethod
     def from_parameters(cls, params) -> "TumblerBed":
         """The bed law of a :class:`memdiff.params.TumblerParameters` drum given by its geometry."""
-        from .params import TumblerParameters
-
-        if not isinstance(params, TumblerParameters):
+        # duck-typed: importing memdiff.params here would close the circle params -> kernels -> residence
+        if not all(hasattr(params, n) for n in ("R", "omega", "phi", "delta0", "from_geometry")):
             raise TypeError(f"params must be a memdiff.params.TumblerParameters, got {params!r}")
         if not params.from_geometry:
             raise ValueError(f"TumblerBed.from_parameters needs the drum's geometry (R, omega, phi, delta0); {params!r} "
@@ -1295,13 +1311,19 @@ class TumblerBed(ResidenceLaw):
             phi[base] = (_one_minus_exp_over(z.ravel()).reshape(z.shape) * T) @ w
             with np.errstate(over="ignore", invalid="ignore"):
                 psi[base] = np.exp(-z) @ w
-        for i in np.flatnonzero(~base):
-            th, w = self._rule(splits[i])
-            T = self._T(th)
-            z = s[i] * T
-            phi[i] = (_one_minus_exp_over(z) * T) @ w
-            with np.errstate(over="ignore", invalid="ignore"):
-                psi[i] = np.exp(-z) @ w
+        rest = np.flatnonzero(~base)
+        if rest.size:
+            # the points that share a subdivision share its rule: one matrix product per rule
+            # (along a Bromwich line |s| grows slowly, so thousands of points need a few dozen rules)
+            rows, which = np.unique(splits[rest], axis=0, return_inverse=True)
+            for j, row in enumerate(rows):
+                idx = rest[np.ravel(which) == j]
+                th, w = self._rule(row)
+                T = self._T(th)
+                z = np.outer(s[idx], T)
+                phi[idx] = (_one_minus_exp_over(z.ravel()).reshape(z.shape) * T) @ w
+                with np.errstate(over="ignore", invalid="ignore"):
+                    psi[idx] = np.exp(-z) @ w
         return phi, psi
 
     def _taylor(self, th0: float, n: int):

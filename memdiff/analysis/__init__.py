@@ -5,6 +5,7 @@ from .apparent import apparent_exponent, spreading_tumbler
 from .displacements import DisplacementMoments, displacement_moments
 from .moments import Moments, moments, msd, non_gaussian
 from .nongaussian import alpha2_ctrw, alpha2_fractional, alpha2_two_state, msd_two_state
+from .renewal import alpha2_renewal, msd_renewal, renewal_moments
 from .scaling import (
     PowerLawFit,
     fit_power_law,
@@ -25,9 +26,12 @@ __all__ = [
     "Moments",
     "alpha2_ctrw",
     "alpha2_fractional",
+    "alpha2_renewal",
     "alpha2_two_state",
     "displacement_moments",
     "msd_two_state",
+    "msd_renewal",
+    "renewal_moments",
     "non_gaussian",
     "PowerLawFit",
     "fit_power_law",

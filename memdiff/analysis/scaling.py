@@ -70,7 +70,10 @@ def msd_kernel(kernel, t) -> np.ndarray:
 
     Closed forms for exponential sums (:math:`\sum_i w_i t^2 F(a_i t)`,
     :math:`F(x) = (x-1+e^{-x})/x^2`) and Riemann-Liouville kernels
-    (:func:`msd_fractional`); adaptive quadrature (``scipy.integrate.quad``) otherwise.
+    (:func:`msd_fractional`); the numerical inverse Laplace transform of :math:`2\hat K(s)/s^2`
+    for kernels with :meth:`~memdiff.kernels.MemoryKernel.laplace` (the renewal kernels of
+    :mod:`memdiff.kernels.renewal`: the MSD of the mobile grains at equilibrium); adaptive
+    quadrature (``scipy.integrate.quad``) otherwise.
     For :class:`~memdiff.kernels.Jeffreys` it is :func:`msd_jeffreys`.
     """
     from scipy.integrate import quad
@@ -98,6 +101,17 @@ def msd_kernel(kernel, t) -> np.ndarray:
         tF = np.where(big, (1.0 - 1.0 / np.where(big, x, 1.0)) / a, np.asarray(t, dtype=float)[..., None] * F)
         with np.errstate(over="ignore"):
             return out + 2.0 * t * (tF @ es.weights)
+    if kernel.has_laplace:
+        # the inverse transform of 2 K^(s)/s^2 (memdiff.exact.invert_laplace); MSD(0) = 0
+        from ..exact import invert_laplace
+
+        flat = np.atleast_1d(t).ravel()
+        msd = np.zeros(flat.shape)
+        pos = flat > 0
+        if np.any(pos):
+            msd[pos] = invert_laplace(lambda s: 2.0 * kernel.laplace(s) / s**2, flat[pos],
+                                      delayed=getattr(kernel, "laplace_delayed", False))
+        return msd.reshape(t.shape)
     if not kernel.integrable:
         raise ValueError(f"kernel {kernel!r} is neither integrable at 0 nor a Riemann-Liouville kernel")
     flat = np.atleast_1d(t)

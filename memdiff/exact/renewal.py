@@ -189,15 +189,9 @@ def _completely_monotone(law) -> bool:
     (``law.delayed``) grow like e^{-sτ} to the left; both take the Bromwich line. Exponential,
     Mittag-Leffler (0 < γ <= 1), its tempered form, and Gamma with shape <= 1 are completely monotone.
     """
-    from .. import residence
-
     if getattr(law, "delayed", True):
         return False
-    if isinstance(law, (residence.Exponential, residence.MittagLeffler, residence.TemperedPowerLaw)):
-        return True
-    if isinstance(law, residence.Gamma):
-        return float(law.shape) <= 1.0
-    return False  # a law this module does not know: the line is valid for every law
+    return bool(getattr(law, "completely_monotone", False))  # unknown: the line is valid for every law
 
 
 def _exponential_layer(muD, k, bed, start, m0):

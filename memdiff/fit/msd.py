@@ -85,7 +85,7 @@ def fit_msd(t, msd, *, model, sigma=None, p0=None, fixed=None, scale="log", max_
         starts = [{**s, **(mod.p0 or {})} for s in starts_from_data(mod, t, m)]
 
     def forward(theta):
-        return msd_kernel(mod.cls(**theta), t)
+        return msd_kernel(mod.cls(**mod.constants, **theta), t)
 
     if max_nfev is not None:
         max_nfev = _validate.positive_int("max_nfev", max_nfev)

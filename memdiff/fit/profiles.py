@@ -112,7 +112,7 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
         starts = [{**s, **(mod.p0 or {})} for s in starts_from_data(mod, *_msd_of(grid, start, data, tau))]
 
     def forward(theta):
-        kern = mod.cls(**theta)
+        kern = mod.cls(**mod.constants, **theta)
         rl = kern.riemann_liouville
         uniform = rl is None and kern.exponential_sum() is None  # the 'product' rule
         grading = 1.0 if rl is None else min(max((2.0 - rl.alpha) / rl.alpha, 1.0), 3.0)
