@@ -25,6 +25,7 @@ from ..kernels import MemoryKernel
 from .base import ConvolutionRule, DirectPlan, ExponentialPlan, exponential_phi
 from .direct import L1, GrunwaldLetnikov, ProductTrapezoid, gl_weights, l1_weights
 from .exponential import Exponential
+from .fitted import FittedSum, fit_exponential_sum
 from .soe import SOEApproximation, SOEPlan, SumOfExponentialsL1, soe_approximation
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "DirectPlan",
     "Exponential",
     "ExponentialPlan",
+    "FittedSum",
     "GrunwaldLetnikov",
     "L1",
     "ProductTrapezoid",
@@ -41,6 +43,7 @@ __all__ = [
     "SumOfExponentialsL1",
     "available",
     "exponential_phi",
+    "fit_exponential_sum",
     "get",
     "gl_weights",
     "l1_weights",

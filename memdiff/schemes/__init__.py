@@ -3,7 +3,8 @@
 =================  =============================================  ==============  ========
 name               kernels                                        order in Δt     graded
 =================  =============================================  ==============  ========
-``exponential``    exponential sums (Fickian, Jeffreys, user)     2               yes
+``exponential``    exponential sums (Fickian, Jeffreys, user);    2               yes
+                   fitted sums for Laplace kernels (renewal)
 ``gl``             Riemann-Liouville power law                    1               no
 ``l1``             Riemann-Liouville power law                    2-α; 1          yes
 ``soe``            Riemann-Liouville power law (fast L1)          as ``l1``       yes
@@ -23,16 +24,17 @@ from __future__ import annotations
 
 from .. import _validate, quadrature
 from ..kernels import MemoryKernel
+from ..quadrature import fitted
 from ._rule import scheme_of_rule
 from .base import Scheme
-from .exponential import ExponentialScheme
+from .exponential import ExponentialScheme, NaturalExponentialScheme
 from .gl import GLScheme
 from .l1 import L1Scheme
 from .product import ProductScheme
 from .soe import SOEScheme
 
-__all__ = ["ExponentialScheme", "GLScheme", "L1Scheme", "ProductScheme", "SOEScheme", "Scheme", "available", "get",
-           "register", "select", "unregister"]
+__all__ = ["ExponentialScheme", "GLScheme", "L1Scheme", "NaturalExponentialScheme", "ProductScheme", "SOEScheme", "Scheme",
+           "available", "get", "register", "select", "unregister"]
 
 _SCHEMES: dict[str, type[Scheme]] = {}
 _FROM_RULES: dict[type, type[Scheme]] = {}
@@ -91,12 +93,25 @@ def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | No
 
     The natural choice is :func:`memdiff.quadrature.select`'s (``exponential`` for an exponential
     sum; for a power law ``l1``, or ``soe`` beyond ``quadrature.SOE_ABOVE_STEPS`` steps or when
-    ``tol`` is given; else ``product``), then any other registered scheme that supports it."""
+    ``tol`` is given; else ``product``), then any other registered scheme that supports it.
+
+    A kernel with a Laplace transform and no exact sum (the renewal kernels of
+    :mod:`memdiff.kernels.renewal`) runs ``exponential`` with a fitted sum
+    (:func:`memdiff.quadrature.fit_exponential_sum`, tolerance ``tol``, default 1e-8) when its
+    transform is not ``laplace_delayed``; a delayed one (bed laws with atoms or bounded support)
+    runs ``product``, silently: no sum of real exponentials follows its kinks, so ``product`` is
+    its natural scheme, not a fallback. When the fit finds no sum that meets ``tol`` on the
+    run's lags (e.g. a Gamma bed law of shape > 1: complex poles), the run falls back to
+    ``product`` with a RuntimeWarning naming why (:class:`NaturalExponentialScheme`, which the
+    fit needs the time grid to decide); ``Solution.scheme`` names the one that ran."""
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a memdiff.kernels.MemoryKernel, got {kernel!r}")
     if scheme is None:
         try:
-            return get(quadrature.select(kernel, None, n_steps=n_steps, tol=tol).name)
+            cls = get(quadrature.select(kernel, None, n_steps=n_steps, tol=tol).name)
+            if cls is ExponentialScheme and kernel.exponential_sum() is None:
+                return NaturalExponentialScheme
+            return cls
         except ValueError:
             for name in _SCHEMES:
                 if _SCHEMES[name].supports(kernel):
@@ -105,7 +120,10 @@ def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | No
     cls = get(scheme)
     if not cls.supports(kernel):
         ok = available(kernel)
-        raise ValueError(f"scheme {scheme!r} does not support kernel {type(kernel).__name__}; "
+        why = ""
+        if issubclass(cls, ExponentialScheme) and kernel.has_laplace and kernel.riemann_liouville is None:
+            why = f" ({fitted.refusal(kernel)})"  # a Laplace kernel whose sum is not fitted: say why
+        raise ValueError(f"scheme {scheme!r} does not support kernel {type(kernel).__name__}{why}; "
                          f"schemes for it: {', '.join(ok) if ok else 'none'}")
     return cls
 
