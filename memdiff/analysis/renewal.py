@@ -58,14 +58,17 @@ def renewal_moments(t, *, D, k, bed, observer="mobile", start="equilibrium"):
     r"""``(mass, second, fourth)``: :math:`\langle 1\rangle, \langle x^2\rangle, \langle x^4\rangle` of the
     ``observer``'s grains at times ``t`` (> 0), for unit total mass started at the origin.
 
-    ``observer`` is ``"mobile"`` (the flowing layer), ``"bed"`` or ``"all"``; ``start`` is
-    ``"equilibrium"`` or ``"mobile"`` (see the module docstring)."""
+    ``observer`` is ``"mobile"`` (the flowing layer), ``"bed"`` or ``"all"``, or a tuple of them
+    (then each of the three arrays has a last axis, one column per observer: one inversion for
+    all); ``start`` is ``"equilibrium"`` or ``"mobile"`` (see the module docstring)."""
     from ..exact import invert_laplace
 
     D = _validate.positive("D", D)
     k = _validate.positive("k", k)
     bed = _law(bed)
-    _choice("observer", observer, OBSERVERS)
+    observers = (observer,) if isinstance(observer, str) else tuple(observer)
+    for o in observers:
+        _choice("observer", o, OBSERVERS)
     _choice("start", start, STARTS)
     t = _validate.nonnegative_times("t", t)
     if np.any(t == 0):
@@ -80,23 +83,27 @@ def renewal_moments(t, *, D, k, bed, observer="mobile", start="equilibrium"):
     b0 = 1.0 - m0
 
     def transforms(s):
-        phi = bed.laplace_survival(s)
+        phi = bed.laplace_survival(s)  # the one costly evaluation (a tumbler's law is a quadrature per point)
         kphi = k * phi
         A = s * (1.0 + kphi)
         if b0 > 0.0:
-            psi0 = bed.laplace_residual(s)
+            psi0 = phi / mean  # the forward-recurrence density's transform
             N = m0 + b0 * psi0
             rest = b0 * (1.0 - psi0) / s  # the initial bed grains still resting: they have not moved
         else:
             N = m0 + 0.0 * s
             rest = 0.0 * s
-        weight = {"mobile": 1.0, "bed": kphi, "all": 1.0 + kphi}[observer]
-        mass = weight * N / A + (0.0 if observer == "mobile" else rest)
-        second = 2.0 * weight * N * D / A**2
-        fourth = 24.0 * weight * N * D**2 / A**3
-        return np.stack([mass, second, fourth], axis=-1)
+        cols = []
+        for o in observers:
+            weight = {"mobile": 1.0, "bed": kphi, "all": 1.0 + kphi}[o]
+            cols += [weight * N / A + (0.0 if o == "mobile" else rest), 2.0 * weight * N * D / A**2,
+                     24.0 * weight * N * D**2 / A**3]
+        return np.stack(cols, axis=-1)
 
     out = invert_laplace(transforms, t, delayed=bed.delayed or not bed.completely_monotone)
+    out = out.reshape(out.shape[:-1] + (len(observers), 3))
+    if isinstance(observer, str):
+        out = out[..., 0, :]
     return out[..., 0], out[..., 1], out[..., 2]
 
 

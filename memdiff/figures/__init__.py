@@ -1,7 +1,8 @@
 """The paper's figures and the model comparisons, as importable modules.
 
 One module per figure (:mod:`~memdiff.figures.fig2_published`, ``fig2_consistent``,
-``fig3_kernels``, ``fig4_msd``, ``fig5_apparent_exponent``, and ``exact_comparison``), each with
+``fig3_kernels``, ``fig4_msd``, ``fig5_apparent_exponent``, ``fig6_residence_times``, and
+``exact_comparison``), each with
 
 - ``data(quick=False) -> dict``: the numbers drawn (``quick``: reduced resolution, seconds);
 - ``plot(d, fig=None)``: the figure; without ``fig`` a new pyplot figure, so that in a notebook
@@ -9,7 +10,7 @@ One module per figure (:mod:`~memdiff.figures.fig2_published`, ``fig2_consistent
   result, keeps Jupyter from showing the returned figure a second time);
 - ``main(argv=None) -> Path``: the script, ``--out DIR --format png|pdf --quick``.
 
-:func:`render` writes the five figures of ``memdiff figures``. The modules compute everything
+:func:`render` writes the six figures of ``memdiff figures``. The modules compute everything
 they draw; they read no files.
 """
 
@@ -25,7 +26,8 @@ from ._common import FORMATS, write
 __all__ = ["FIGURES", "render"]
 
 #: The figures ``memdiff figures`` renders, in order (module names, also the file names).
-FIGURES = ("fig2_published", "fig2_consistent", "fig3_kernels", "fig4_msd", "fig5_apparent_exponent")
+FIGURES = ("fig2_published", "fig2_consistent", "fig3_kernels", "fig4_msd", "fig5_apparent_exponent",
+           "fig6_residence_times")
 
 
 def render(out, *, fmt: str = "png", quick: bool = False, names: Sequence[str] = FIGURES,
@@ -38,7 +40,8 @@ def render(out, *, fmt: str = "png", quick: bool = False, names: Sequence[str] =
         Output directory (created if missing).
     fmt : {"png", "pdf"}
     quick : bool
-        Fewer terms, points and steps: the data take about 2 s instead of 7 s; drawing
+        Fewer terms, points and steps: the data take about 20 s instead of 50 s (most of it the
+        sixth figure's inversions for the drum's bed law); drawing
         (3-4 s per figure on two cores) is the same.
     names : sequence of str
         Which figures, from :data:`FIGURES` or ``"exact_comparison"``; default all of :data:`FIGURES`.
