@@ -51,7 +51,9 @@ def test_history_benchmark_quick(tmp_path):
     # the same L1 scheme on the same system: errors agree
     for row in rows:
         assert abs(row["memdiff_l1_error"] - row["pycaputo_error"]) <= 0.1 * row["pycaputo_error"]
-    assert 0 < res["throughput"]["fraction_of_peak"] <= 1.5
+    # the solver's sweep does the bare loop's work and more, so it cannot beat that loop in the same order
+    # by much (the faces-outer reference walks across memory: the solver beats it 1.3-2x)
+    assert 0 < res["throughput"]["fraction_of_peak_along_memory"] <= 1.2
 
 
 @pytest.mark.parametrize("script", ["convergence.py", "msd_tumbler.py", "apparent_exponent.py", "identifiability.py",
@@ -64,3 +66,22 @@ def test_experiment_scripts_quick(script, tmp_path):
     assert r.returncode == 0, r.stderr
     assert str(tmp_path) in r.stdout
     assert any(tmp_path.iterdir())
+
+
+def test_residence_time_study_quick(tmp_path):
+    out = tmp_path / "residence.json"
+    r = _run(ROOT / "experiments" / "residence_times.py", "--quick", "--out", str(out), "--figure-dir", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads(out.read_text())
+    drum = res["drum"]
+    assert abs(drum["geometric_mean_s"] / drum["little_law_mean_s"] - 1) < 1e-10
+    assert abs(drum["paper_bed_mean_s"] / drum["geometric_mean_s"] - 2) < 0.05  # the factor-2 slip of Eq. (9)
+    assert max(res["all_grain_msd_vs_2DFt"].values()) < 1e-8
+    assert (tmp_path / "fig6_residence_times.png").stat().st_size > 10_000
+
+
+def test_laplace_benchmark_quick(tmp_path):
+    out = tmp_path / "laplace.json"
+    r = _run(ROOT / "experiments" / "bench" / "laplace.py", "--quick", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(out.read_text())["cases"]
