@@ -57,8 +57,14 @@ def weighted_error(fit, kernel_values, t):
     return np.max(t * np.abs(fit(t) - kernel_values)) / fit.scale
 
 
-@pytest.mark.parametrize("kernel, t_min, t_max", [(TEMPERED, 1e-5, 1.0), (HEAVY, 1e-5, 1.0), (GAMMA_HALF, 1e-5, 1.0)],
-                         ids=["tempered", "heavy_tailed", "gamma_half"])
+# k = 1e4 against a bed law spread over decades: a sharp peak of the spectral measure, which the
+# log-spaced pools alone did not resolve (NNLS stalled at 8e-4); the real poles of AAA on the real axis do
+SHARP = kernels.HeavyTailed(D=1.0, k=1e4, gamma=0.9, tau=1e-2)
+
+
+@pytest.mark.parametrize("kernel, t_min, t_max", [(TEMPERED, 1e-5, 1.0), (HEAVY, 1e-5, 1.0), (GAMMA_HALF, 1e-5, 1.0),
+                                                  (SHARP, 1e-5, 1.0)],
+                         ids=["tempered", "heavy_tailed", "gamma_half", "sharp_peak"])
 def test_fitted_sum_meets_tol_against_30_digit_and_dense_inversions(kernel, t_min, t_max):
     tol = 1e-8
     fit = fit_exponential_sum(kernel, t_min, t_max, tol=tol)

@@ -51,36 +51,45 @@ them. :math:`K_\text{reg}` comes from the kernel's :meth:`~memdiff.kernels.Memor
    error (Plancherel); on the positive real axis AAA's poles gave time-domain errors no better
    than 1e-6 for a Mittag-Leffler bed (measured). For a transform with a branch cut
    (Mittag-Leffler, tempered, Gamma) its poles are complex and this try is dropped.
-2. ``"nnls+varpro"``: :math:`K_\text{reg}(t)` on 40 points per decade; a pool of rates
-   log-spaced over :math:`[0.03/t_\text{max}, 10/t_\text{low}]`; non-negative least squares in the
-   t-weighted norm (weights of the sign of :math:`K_\text{reg}`: a completely monotone fit, no
-   cancellation), on pools of 2, 2.5, ... 10 rates per decade in turn. Once the NNLS sum is within
-   a factor 300 of tol, its rates are refined by variable projection (Golub & Pereyra 1973:
-   Gauss-Newton on :math:`\ln a_i`, the weights eliminated by linear least squares, Kaufman's
-   Jacobian), and then the least important terms are dropped, each drop refitted, while tol holds.
-   For the tempered kernel below at tol 1e-8: 22 terms, where NNLS alone needed 50 and pivoted-QR
-   selection from an 8-per-decade pool (how :mod:`memdiff.quadrature.soe` compresses) 43.
+2. ``"nnls+varpro"``: :math:`K_\text{reg}(t)` on 30 points per decade; a pool of rates
+   log-spaced over :math:`[0.03/t_\text{max}, 10/t_\text{low}]`, together with the real negative
+   poles of AAA on the positive real axis (where the spectral measure has sharp peaks: a rate of
+   leaving the layer k = 1e4 against a bed law spread over decades stalled the log-spaced pools
+   at 8e-4); non-negative least squares in the t-weighted norm (weights of the sign of
+   :math:`K_\text{reg}`: a completely monotone fit, no cancellation), on pools of 2, 2.5, ... 10
+   rates per decade in turn. Once the NNLS sum is within a factor 300 of tol, its rates are refined
+   by variable projection (Golub & Pereyra 1973: Gauss-Newton on :math:`\ln a_i`, the weights
+   eliminated by linear least squares, Kaufman's Jacobian), and then the least important terms are
+   dropped, each drop refitted, while tol holds. The refined weights may change sign in places
+   (measured :math:`\sum|w_i|/|\sum w_i| \le 4` over the table below: less than a digit of
+   cancellation in the history sum). For the tempered kernel below at tol 1e-8: 23
+   terms, where NNLS alone needed 50 and pivoted-QR selection from an 8-per-decade pool (how
+   :mod:`memdiff.quadrature.soe` compresses) 43.
 
 The fit runs with OpenBLAS on one thread (restored afterwards): it makes thousands of LAPACK calls
-on matrices of about 700 x 30, and threading them on a busy machine was measured 12-30 times
+on matrices of about 500 x 30, and threading them on a busy machine was measured 12-30 times
 slower (84 s against 6.9 s for one fit, 2 cores at load 5); one thread also makes the fit the
 same in every process, so a resumed checkpoint rebuilds the same sum.
 
 Measured (D = 1; ``error`` on the checking grid; "mpmath": the same norm at 5 random points
-against 30-digit ``mpmath.invertlaplace`` of the closed-form transform; 2-core Xeon at load 2-5):
+against 30-digit ``mpmath.invertlaplace`` of the closed-form transform; fit times on a 2-core Xeon
+at load 3-4, about half that on an idle one):
 
 ===============================================  ==========  =====  =====  =======  =======  ======
 kernel                                           lags        tol    terms  error    mpmath   fit
 ===============================================  ==========  =====  =====  =======  =======  ======
-MobileImmobile(1, 2, Exponential(1/0.6))         [1e-6, 10]  1e-8   1      8.2e-16  2.9e-17  0.02 s
-Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-6   15     5.4e-07  3.0e-07  1.3 s
-Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-8   22     8.4e-09  3.6e-09  1.6 s
-Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-10  47     6.7e-11  5.2e-12  1.3 s
-HeavyTailed(1, 10, 0.3, 1)                       [1e-6, 1]   1e-8   17     9.0e-09  5.7e-09  1.6 s
-HeavyTailed(1, 10, 0.5, 0.1)                     [1e-4, 1e2] 1e-8   25     7.0e-09  3.0e-09  1.6 s
-HeavyTailed(1, 10, 0.5, 0.1)                     [1e-4, 1e2] 1e-10  49     8.1e-11  1.9e-11  0.8 s
-MobileImmobile(1, 50, Gamma(0.5, 0.05))          [1e-6, 1]   1e-8   16     9.2e-09  5.0e-09  0.9 s
-MobileImmobile(1, 50, Gamma(0.5, 0.05))          [1e-6, 1]   1e-10  refused: 79 terms reach 1.5e-10
+MobileImmobile(1, 2, Exponential(1/0.6))         [1e-6, 10]  1e-8   1      8.2e-16  1.5e-17  0.04 s
+Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-6   15     5.6e-07  2.9e-07  3.0 s
+Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-8   23     8.2e-09  8.0e-09  3.3 s
+Tempered(1, 200, 0.6, 1e-3, 1)                   [1e-6, 1]   1e-10  61     6.1e-11  6.4e-12  1.1 s
+HeavyTailed(1, 10, 0.3, 1)                       [1e-6, 1]   1e-8   18     7.9e-09  3.8e-09  2.0 s
+HeavyTailed(1, 10, 0.5, 0.1)                     [1e-4, 1e2] 1e-8   24     9.8e-09  8.0e-09  4.3 s
+HeavyTailed(1, 10, 0.5, 0.1)                     [1e-4, 1e2] 1e-10  49     8.4e-11  4.6e-11  1.9 s
+HeavyTailed(1, 1e4, 0.9, 1e-2)                   [1e-5, 1]   1e-8   21     8.7e-09  6.5e-09  2.1 s
+HeavyTailed(1, 1e4, 0.9, 1e-2)                   [1e-5, 1]   1e-10  refused (no sum of <= 100 terms)
+MobileImmobile(1, 50, Gamma(0.5, 0.05))          [1e-6, 1]   1e-8   17     8.9e-09  7.6e-09  2.0 s
+MobileImmobile(1, 50, Gamma(0.5, 0.05))          [1e-6, 1]   1e-10  37     2.9e-11  8.7e-12  0.5 s
+MobileImmobile(1, 1e6, MittagLeffler(0.2, 1e-6)) [1e-3, 1]   1e-8   33     9.7e-09  4.4e-09  7.8 s
 ===============================================  ==========  =====  =====  =======  =======  ======
 
 In the solver (``tests/test_fitted_sums.py``): second order (1.81, 1.85 on 50-200 steps) against
@@ -112,7 +121,7 @@ DEFAULT_TOL = 1e-8
 #: default largest number of terms
 MAX_TERMS = 100
 #: fitting points per decade of t, and independent checking points per decade
-_FIT_PER_DECADE = 40
+_FIT_PER_DECADE = 30
 _CHECK_PER_DECADE = 200
 #: decades below t_min searched for t_low
 _MAX_DECADES_BELOW = 14
@@ -124,8 +133,8 @@ _POOL_HIGH = 10.0
 #: refine the rates by variable projection when the NNLS error is within this factor of tol
 _VARPRO_WITHIN = 300.0
 _VARPRO_EVALUATIONS = 200
-#: then drop one term at a time (at most this many times), each refit with at most this many evaluations
-_PRUNE_STEPS = 40
+#: then drop terms (at most this many refits), each refit with at most this many evaluations
+_PRUNE_STEPS = 24
 _PRUNE_EVALUATIONS = 60
 #: AAA: sampling points per decade of ω, most support points, relative tolerance, and how real
 #: a pole must be (|Im p| <= this * |p|) to be taken as a rate
@@ -133,6 +142,11 @@ _AAA_PER_DECADE = 100
 _AAA_MAX_TERMS = 24
 _AAA_RTOL = 1e-13
 _AAA_REAL = 1e-8
+#: AAA on the positive real axis, for extra rates of the pools: relative tolerances and most support points
+_AAA_REAL_AXIS_RTOLS = (1e-8, 1e-10, 1e-12)
+_AAA_REAL_AXIS_TERMS = 60
+#: NNLS sums of up to this many times max_terms are refined and pruned (the result must have <= max_terms)
+_PRUNABLE = 2
 
 
 @dataclass(frozen=True)
@@ -392,7 +406,8 @@ def _fit(kernel, t_min: float, t_max: float, tol: float, max_terms: int) -> Fitt
         tries.append((*aaa, error(*aaa), "aaa"))
         if tries[-1][2] <= tol:
             return _result(*tries[-1], t_min, t_max, tol, t_low, scale)
-    found = _nnls_sum(t, y, error, tol, max_terms, t_low, t_max, tries)
+    found = _nnls_sum(t, y, error, tol, max_terms, t_low, t_max, tries,
+                      _real_axis_poles(_transform(kernel), t_low, t_max))
     if found is not None:
         return _result(*found, t_min, t_max, tol, t_low, scale)
     best = min(tries, key=lambda x: x[2]) if tries else None
@@ -439,57 +454,90 @@ def _aaa_sum(F, t_low: float, t_max: float, max_terms: int):
     return -poles.real, residues.real
 
 
-def _nnls_sum(t, y, error, tol, max_terms, t_low, t_max, tries):
-    """Non-negative least squares on pools of log-spaced rates, refined by variable projection."""
+def _nnls_sum(t, y, error, tol, max_terms, t_low, t_max, tries, extra_rates):
+    """Non-negative least squares on pools of log-spaced rates (and ``extra_rates``), refined by
+    variable projection and pruned; the first sum of at most ``max_terms`` terms that meets tol, or None."""
     big = np.argmax(t * np.abs(y))
     sign = 1.0 if y[big] > 0 else -1.0
     b = sign * t * y
     lo, hi = _POOL_LOW / t_max, _POOL_HIGH / t_low
     decades = math.log10(hi / lo)
+    extra = extra_rates[(extra_rates > lo / 3.0) & (extra_rates < 3.0 * hi)]
     for density in _POOL_DENSITIES:
-        pool = np.logspace(math.log10(lo), math.log10(hi), int(math.ceil(density * decades)) + 1)
+        pool = np.union1d(np.logspace(math.log10(lo), math.log10(hi), int(math.ceil(density * decades)) + 1), extra)
         A = np.exp(-np.multiply.outer(t, pool)) * t[:, None]
-        w, _ = nnls(A, b, maxiter=50 * pool.size)
+        try:  # (unit columns were tried: the same sums, and no convergence in maxiter for pools of 8 per decade)
+            w, _ = nnls(A, b, maxiter=50 * pool.size)
+        except RuntimeError:  # no convergence in maxiter: try the next pool
+            continue
         keep = w > 0
-        if keep.sum() > max_terms:
+        if keep.sum() > _PRUNABLE * max_terms:
             break
         rates, weights = pool[keep], sign * w[keep]
         err = error(rates, weights)
+        found = None
         tries.append((rates, weights, err, "nnls"))
         if err <= tol:
-            return _prune(t, y, tries[-1], error, tol, lo / 3.0, hi * 3.0)
-        if err <= _VARPRO_WITHIN * tol:
+            found = _prune(t, y, tries[-1], error, tol, lo / 3.0, hi * 3.0)
+        elif err <= _VARPRO_WITHIN * tol:
             vp = _varpro(t, y, rates, lo / 3.0, hi * 3.0)
             if vp is not None:
                 tries.append((*vp, error(*vp), "nnls+varpro"))
                 if tries[-1][2] <= tol:
-                    return _prune(t, y, tries[-1], error, tol, lo / 3.0, hi * 3.0)
+                    found = _prune(t, y, tries[-1], error, tol, lo / 3.0, hi * 3.0)
+        if found is not None:
+            if found[0].size <= max_terms:
+                return found
+            tries.append(found)
     return None
 
 
+def _real_axis_poles(F, t_low: float, t_max: float) -> np.ndarray:
+    r"""The real negative poles, as rates, of AAA on :math:`\hat K_\text{reg}` sampled on the positive real
+    axis: where the kernel's spectral measure has atoms or sharp peaks (a rate of leaving the layer
+    k = 1e4 against a bed law spread over decades), which a log-spaced pool resolves only with
+    thousands of rates. Added to every pool: for HeavyTailed(1, 1e4, 0.9, 1e-2) on [1e-5, 1] NNLS
+    then reaches 7e-9 with 47 terms where the pool alone stalls at 8e-4."""
+    s = _log_grid(0.1 / t_max, 10.0 / t_low, _AAA_PER_DECADE)
+    values = np.asarray(F(s.astype(complex)), dtype=complex).real
+    if values.shape != s.shape or not np.all(np.isfinite(values)):
+        return np.zeros(0)
+    rates = []
+    for rtol in _AAA_REAL_AXIS_RTOLS:  # approximants of several degrees put their poles at different rates
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                poles = AAA(s, values, rtol=rtol, max_terms=_AAA_REAL_AXIS_TERMS).poles()
+            except (ValueError, np.linalg.LinAlgError):
+                continue
+        keep = (np.abs(poles.imag) <= 1e-6 * np.abs(poles)) & (poles.real < 0.0)
+        rates.append(-poles.real[keep])
+    return np.unique(np.concatenate(rates)) if rates else np.zeros(0)
+
+
 def _prune(t, y, found, error, tol, lo, hi):
-    """Drop the term of least weight in the t-weighted norm, refit by variable projection, while tol holds.
+    """Drop the terms of least weight in the t-weighted norm, refit by variable projection, while tol holds.
 
     The pool's densities step by 25-50 %, and variable projection gains up to a factor 300, so the
     first sum that meets tol is often 10-100 times below it: measured 34 -> 17 terms (HeavyTailed(1,
-    10, 0.3, 1), tol 1e-8, t in [1e-6, 1]). Far below tol, two or four terms go at once."""
+    10, 0.3, 1), tol 1e-8, t in [1e-6, 1]). The number dropped at once doubles after each success
+    and halves after each failure, so a sum of n terms takes about 2 log2(n) refits."""
     rates, weights, err, method = found
     drop = 1
     for _ in range(_PRUNE_STEPS):
-        # far below tol, drop several at once (back to one when that fails)
-        drop = 1 if err > tol / 4.0 else min(4 if err < tol / 30.0 else 2, rates.size - 1)
-        while drop >= 1 and rates.size > drop:
-            peak = np.clip(1.0 / rates, t[0], t[-1])
-            importance = peak * np.abs(weights) * np.exp(-rates * peak)
-            fewer = np.delete(rates, np.argsort(importance, kind="stable")[:drop])
-            vp = _varpro(t, y, fewer, lo, hi, evaluations=_PRUNE_EVALUATIONS)
-            e = error(*vp) if vp is not None else math.inf
-            if e <= tol:
-                rates, weights, err, method = vp[0], vp[1], e, "nnls+varpro"
-                break
-            drop = drop // 2 if drop > 1 else 0
-        if drop == 0 or rates.size <= 1:
+        drop = min(drop, rates.size - 1)
+        if drop < 1:
             break
+        peak = np.clip(1.0 / rates, t[0], t[-1])
+        importance = peak * np.abs(weights) * np.exp(-rates * peak)
+        fewer = np.delete(rates, np.argsort(importance, kind="stable")[:drop])
+        vp = _varpro(t, y, fewer, lo, hi, evaluations=_PRUNE_EVALUATIONS)
+        e = error(*vp) if vp is not None else math.inf
+        if e <= tol:
+            rates, weights, err, method = vp[0], vp[1], e, "nnls+varpro"
+            drop *= 2
+        else:
+            drop //= 2
     return rates, weights, err, method
 
 
