@@ -41,7 +41,6 @@ from functools import cached_property
 from typing import ClassVar
 
 import numpy as np
-from scipy import optimize, special
 
 from . import _validate
 
@@ -405,9 +404,11 @@ class Gamma(ResidenceLaw):
         return self.mean / self.shape
 
     def _survival(self, t):
+        from scipy import special  # imported when needed: `memdiff kernels` stays light
         return special.gammaincc(self.shape, t / self.scale)
 
     def _pdf(self, t):
+        from scipy import special  # imported when needed: `memdiff kernels` stays light
         k, x = self.shape, t / self.scale
         with np.errstate(divide="ignore"):
             return np.exp(special.xlogy(k - 1.0, x) - x - special.gammaln(k)) / self.scale
@@ -908,6 +909,7 @@ class _Mixture:
 def _surface_height(phi: float) -> float:
     r"""η = y_s/R of the chord that leaves the fraction φ of the disk's area below it:
     :math:`\pi\varphi = \eta\sqrt{1-\eta^2} + \arcsin\eta + \pi/2` (increasing in η)."""
+    from scipy import optimize  # imported when needed: `memdiff kernels` stays light
     if phi == 0.5:
         return 0.0
     f = lambda eta: eta * math.sqrt((1.0 - eta) * (1.0 + eta)) + math.asin(eta) - math.pi * (phi - 0.5)
@@ -1328,6 +1330,7 @@ class TumblerBed(ResidenceLaw):
 
     def _taylor(self, th0: float, n: int):
         """Taylor coefficients (n) of T(ϑ₀ + h) and w(ϑ₀ + h) in h."""
+        from scipy import special  # imported when needed: `memdiff kernels` stays light
         a, ys, d0 = self._a, self._ys, self.delta0
         k = np.arange(n)
         fact = special.factorial(k)
@@ -1347,6 +1350,7 @@ class TumblerBed(ResidenceLaw):
     @cached_property
     def _critical(self):
         """[(T at the point, kind, σ, coefficients)]: the asymptotic series' data."""
+        from scipy import special  # imported when needed: `memdiff kernels` stays light
         n = self.N_TERMS + 3
         out = []
         for th0, d in ((0.0, 1.0), (self._theta_R, -1.0)):

@@ -287,7 +287,8 @@ def test_every_checkpoint_field_must_be_present(saved, tmp_path, name):
 CONFIG_CASES = [  # (scheme, config entries changed, what the message says)
     ("gl", dict(colour="red"), r"'config.colour': must be absent: not a memdiff-checkpoint-1 entry"),
     ("gl", dict(format="memdiff-checkpoint-2"), r"is not a memdiff checkpoint \(no 'memdiff-checkpoint-1' format entry\)$"),
-    ("gl", dict(kernel="nope"), r"'config.kernel': must be a registered kernel \(fickian, jeffreys, power_law\), got 'nope'$"),
+    ("gl", dict(kernel="nope"), r"'config.kernel': must be a registered kernel \(" + re.escape(", ".join(kernels.available()))
+     + r"\), got 'nope'$"),
     ("gl", dict(kernel=3), r"'config.kernel': must be a non-empty string, got 3$"),
     ("gl", dict(kernel="jeffreys"), r"'config.kernel_params': must be parameters that kernel 'jeffreys' accepts, got .*missing"),
     ("gl", dict(kernel_params=[1.0]), r"'config.kernel_params': must be a table of names and finite numbers, got \[1.0\]$"),

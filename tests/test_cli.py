@@ -390,12 +390,17 @@ def test_kernels_listing_is_plain_text_with_parameters():
     assert not re.search(r"``|:math:|:[a-z]+:`|\\\\|[{}]", r.stdout), r.stdout
     assert r.stdout.isascii()
     lines = r.stdout.splitlines()
-    assert re.fullmatch(r"jeffreys +Eq\. \(21\) \(mem_kernel\): K\(t\) = D \[2 delta\(t\) - k exp\(-k\(1\+beta\)t\)\]\.", lines[2])
-    assert lines[3].split() == ["parameters:", "D", ">", "0,", "k", ">", "0,", "beta", ">", "0"]
+    # each kernel: its name and summary on one line, its parameters on the next (sorted by name)
+    at = {line.split()[0]: i for i, line in enumerate(lines) if not line.startswith(" ")}
+    assert list(at) == sorted(at) and {"fickian", "jeffreys", "power_law", "tempered"} <= set(at)
+    j, p, f = at["jeffreys"], at["power_law"], at["fickian"]
+    assert re.fullmatch(r"jeffreys +Eq\. \(21\) \(mem_kernel\): K\(t\) = D \[2 delta\(t\) - k exp\(-k\(1\+beta\)t\)\]\.", lines[j])
+    assert lines[j + 1].split() == ["parameters:", "D", ">", "0,", "k", ">", "0,", "beta", ">", "0"]
     assert re.fullmatch(r"power_law +Eq\. \(22\) \(plaw_kernel\): K\(t\) = -D_alpha \(1-alpha\)/Gamma\(alpha\) t\^\(alpha-2\), "
-                        r"0 < alpha < 1\.", lines[4])
-    assert lines[5].strip() == "parameters: D_alpha > 0, 0 < alpha < 1"
-    assert lines[1].strip() == "parameters: D > 0"
+                        r"0 < alpha < 1\.", lines[p])
+    assert lines[p + 1].strip() == "parameters: D_alpha > 0, 0 < alpha < 1"
+    assert lines[f + 1].strip() == "parameters: D > 0"
+    assert lines[at["tempered"] + 1].strip() == "parameters: D > 0, k > 0, 0 < gamma < 1, tau > 0, cutoff > 0"
 
 
 def test_rest_markup_becomes_plain_text():

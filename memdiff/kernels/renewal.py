@@ -98,7 +98,9 @@ def _rates(kernel) -> None:
 @register
 @dataclass(frozen=True, repr=False)
 class MobileImmobile(_Renewal):
-    r"""The kernel of any bed residence-time law: :math:`\hat K = D/(1 + k\hat\Phi_b(s))`.
+    r"""The kernel of any bed residence-time law: its Laplace transform is D/(1 + k x transform of the bed survival).
+
+    :math:`\hat K(s) = D/(1 + k\hat\Phi_b(s))`.
 
     Parameters
     ----------
@@ -127,7 +129,9 @@ class MobileImmobile(_Renewal):
 @register
 @dataclass(frozen=True, repr=False)
 class HeavyTailed(_Renewal):
-    r"""Mittag-Leffler bed times (the fractal mobile-immobile model): :math:`\hat\Phi_b = s^{\gamma-1}/(s^\gamma + \tau^{-\gamma})`.
+    r"""Mittag-Leffler bed times (the fractal mobile-immobile model): a power law of order gamma at long times.
+
+    :math:`\hat\Phi_b = s^{\gamma-1}/(s^\gamma + \tau^{-\gamma})`.
 
     The bed law has an infinite mean, so no equilibrium exists (the grains age, and a band is
     started in the flowing layer); :math:`\hat K(s) \to (D/(k\tau^\gamma))\,s^{1-\gamma}` as s → 0:
