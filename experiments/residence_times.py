@@ -22,7 +22,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_solver import machine  # noqa: E402
 
-from memdiff import analysis as A  # noqa: E402
 from memdiff.figures import fig6_residence_times as F  # noqa: E402
 from memdiff.figures._common import write  # noqa: E402
 
@@ -36,7 +35,7 @@ def quantiles(law, qs=(0.1, 0.5, 0.9)) -> list[float]:
         hi = 1.0
         while law.survival(np.array([hi]))[0] > 1.0 - q:
             hi *= 2.0
-        out.append(float(optimize.brentq(lambda t: law.survival(np.array([t]))[0] - (1.0 - q), 0.0, hi, xtol=1e-12)))
+        out.append(float(optimize.brentq(lambda t, q=q: law.survival(np.array([t]))[0] - (1.0 - q), 0.0, hi, xtol=1e-12)))
     return out
 
 

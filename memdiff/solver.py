@@ -64,10 +64,14 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     scheme : str, optional
         ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"``, ``"product"`` or any scheme registered
         with :func:`memdiff.schemes.register` (see :mod:`memdiff.schemes`). ``None`` picks the natural rule for the kernel:
-        ``"exponential"`` for an exponential sum (Fickian, Jeffreys); for a power law ``"l1"``
+        ``"exponential"`` for an exponential sum (Fickian, Jeffreys), and with a fitted sum
+        (:func:`memdiff.quadrature.fit_exponential_sum`, to ``tol``) for a residence-time kernel
+        whose bed law is completely monotone; for a power law ``"l1"``
         up to ``quadrature.SOE_ABOVE_STEPS`` (2500) steps and ``"soe"`` beyond, where direct
         L1's O(n²) history is slower (the two agree to ``tol``), and ``"soe"`` whenever ``tol``
-        is given; else ``"product"``. ``Solution.scheme`` names the rule that ran.
+        is given; else ``"product"`` (delayed bed laws, which have no short sum, included; a
+        kernel whose fitted sum cannot meet ``tol`` falls back to it with a warning).
+        ``Solution.scheme`` names the rule that ran.
     save_at : array_like, optional
         Times in [0, t_final] to save; each snaps to the nearest step time. Default:
         every step, or 1001 evenly spaced steps when there are more than 1000.
@@ -77,8 +81,9 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         ``s(t, z)`` on the right-hand side of the conservation law, vectorised: called
         with ``t`` of shape (m, 1) and ``z`` of shape (1, n_cells).
     tol : float, optional
-        Relative tolerance of the sum-of-exponentials history (scheme ``"soe"`` only),
-        in (0, 1); default 1e-10.
+        In (0, 1): the relative tolerance of the sum-of-exponentials history of ``"soe"``
+        (default 1e-10), or of the fitted exponential sum of ``"exponential"`` for a kernel
+        without an exact one (default 1e-8); refused for the other schemes.
     checkpoint : path, optional
         Write the full solver state (fields, history, saved snapshots) to this file,
         atomically, every ``checkpoint_every``; :func:`memdiff.resume` continues from it
@@ -147,7 +152,8 @@ def _options(cls, tol) -> dict:
     if tol is None:
         return {}
     if "tol" not in cls.options:
-        raise ValueError(f"tol applies to scheme 'soe' only, not to {cls.name!r}")
+        raise ValueError(f"tol applies to scheme 'soe' only, not to {cls.name!r} (and to 'exponential' where it fits "
+                         "a sum to a kernel without an exact one)")
     return {"tol": _validate.in_interval("tol", tol, 0.0, 1.0)}
 
 

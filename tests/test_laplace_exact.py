@@ -377,3 +377,50 @@ def test_arguments_are_checked():
         exact.invert_laplace(3.0, 1.0)
     with pytest.raises(FloatingPointError, match="not finite"):
         exact.invert_laplace(lambda s: np.full(s.shape, np.nan + 0j), 1.0)
+
+
+# --- the library's own residence-time kernels against 30-digit mpmath -------------------------------
+
+
+def test_tempered_kernel_modes_match_mpmath_talbot():
+    """kernels.Tempered (memdiff.residence.TemperedPowerLaw) against the tempered Mittag-Leffler
+    transform written out in mpmath: psi^(s) = psi_ML(s + lam)/psi_ML(lam), psi_ML = 1/(1 + (tau s)^g)."""
+    from memdiff import kernels
+
+    D, k, g, tau, cutoff = 1.0, 3.0, 0.6, 0.2, 5.0
+    kern = kernels.Tempered(D, k, g, tau, cutoff)
+    lam = 1 / mp.mpf(cutoff)
+
+    def K_mp(s):
+        psi_ml = lambda x: 1 / (1 + (tau * x) ** g)
+        phi = (1 - psi_ml(s + lam) / psi_ml(lam)) / s
+        return D / (1 + k * phi)
+
+    mu, t = [0.7, 25.0], [1e-3, 0.05, 1.0, 20.0]
+    got = exact.laplace_modes(kern, mu, t)
+    with mp.workdps(30):
+        ref = np.array([[float(mp.invertlaplace(lambda s, m=m: 1 / (s + m * K_mp(s)), tt, method="talbot")) for m in mu]
+                        for tt in t])
+    assert np.max(np.abs(got - ref)) <= TOL
+
+
+@pytest.mark.filterwarnings("ignore:the Fourier-series:RuntimeWarning")
+def test_empirical_kernel_modes_match_mpmath_dehoog():
+    """kernels.MobileImmobile with an Empirical bed (atoms: the Bromwich line) against mpmath's de Hoog
+    inversion at 30 digits of Phi^ = mean_i (1 - e^{-s tau_i})/s, at times away from sums of the atoms."""
+    from memdiff import kernels, residence
+
+    taus = [0.3, 0.5, 0.9]
+    D, k = 1.0, 2.0
+    kern = kernels.MobileImmobile(D, k, residence.Empirical(taus))
+
+    def K_mp(s):
+        phi = sum((1 - mp.exp(-s * tt)) / s for tt in taus) / len(taus)
+        return D / (1 + k * phi)
+
+    mu, t = [0.7, 5.0], [0.13, 0.42, 0.7]  # sums of atoms: 0.3, 0.5, 0.6, 0.8, 0.9, ...; 0.1 or more away
+    got = exact.laplace_modes(kern, mu, t)
+    with mp.workdps(30):
+        ref = np.array([[float(mp.invertlaplace(lambda s, m=m: 1 / (s + m * K_mp(s)), tt, method="dehoog")) for m in mu]
+                        for tt in t])
+    assert np.max(np.abs(got - ref)) <= 1e-8  # de Hoog's own accuracy at 30 digits (test above: 1e-8)

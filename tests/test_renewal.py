@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy import integrate, stats
+from scipy import stats
 
 import memdiff
 from memdiff import particles, residence

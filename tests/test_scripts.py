@@ -85,3 +85,10 @@ def test_laplace_benchmark_quick(tmp_path):
     r = _run(ROOT / "experiments" / "bench" / "laplace.py", "--quick", "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert json.loads(out.read_text())["cases"]
+
+
+def test_fitted_sum_benchmark_quick(tmp_path):
+    out = tmp_path / "fitted.json"
+    r = _run(ROOT / "experiments" / "bench" / "fitted.py", "--quick", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 0

@@ -3,7 +3,8 @@
 =================  =============================================  ===================
 name               kernels                                        order in Δt
 =================  =============================================  ===================
-``exponential``    exponential sums (Fickian, Jeffreys, user)     2
+``exponential``    exponential sums (Fickian, Jeffreys, user),    2
+                   fitted sums (residence-time kernels)
 ``gl``             Riemann-Liouville power law                    1
 ``l1``             Riemann-Liouville power law                    2-α smooth; 1 non-smooth
 ``product``        any kernel integrable at 0                     2
@@ -12,6 +13,8 @@ name               kernels                                        order in Δt
 
 ``soe`` is L1 with its history kernel replaced by a sum of exponentials
 (:func:`soe_approximation`): O(M) work and memory per face and step instead of O(n).
+:func:`fit_exponential_sum` fits a sum (real rates) to any kernel with a Laplace transform
+whose memory is completely monotone, to a tolerance measured in the time domain.
 
 ``select(kernel, None, n_steps=n)`` picks the natural rule: ``exponential`` when the kernel
 offers an exponential sum; for a power law ``l1``, or ``soe`` beyond :data:`SOE_ABOVE_STEPS`
