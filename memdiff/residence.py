@@ -101,7 +101,13 @@ def _one_minus_exp_over(z: np.ndarray) -> np.ndarray:
     out[small] = 1.0 - zs / 2.0 * (1.0 - zs / 3.0 * (1.0 - zs / 4.0 * (1.0 - zs / 5.0)))
     zb = z[~small]
     with np.errstate(over="ignore", invalid="ignore"):
-        out[~small] = -_expm1(-zb) / zb
+        # 1 - e^{-z} directly where it does not cancel (|e^{-z} - 1| >= 1/2: most points of a Gauss
+        # sum at large |s|), the careful expm1 form only where it would: the same accuracy, half the cost
+        d = 1.0 - np.exp(-zb)
+        near = ~(np.abs(d) >= 0.5)
+        if np.any(near):
+            d[near] = -_expm1(-zb[near])
+        out[~small] = d / zb
     return out
 
 

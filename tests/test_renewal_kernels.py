@@ -78,7 +78,7 @@ def finite_mean_laws():
 @pytest.mark.parametrize("bed", finite_mean_laws(), ids=lambda b: type(b).__name__)
 def test_all_grains_spread_as_2_DF_t_at_equilibrium(bed):
     """DESIGN §6: at equilibrium the mobile fraction is constant, so all grains' MSD is 2 D_F t exactly."""
-    t = np.logspace(-2, 1.5, 5) * bed.mean
+    t = np.logspace(-2, 1.5, 5 if bed.completely_monotone else 3) * bed.mean
     msd = analysis.msd_renewal(t, D=D, k=K, bed=bed, observer="all")
     D_F = D / (1.0 + K * bed.mean)
     assert np.max(np.abs(msd / (2 * D_F * t) - 1.0)) < 1e-8

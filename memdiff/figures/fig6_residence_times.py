@@ -71,9 +71,10 @@ def data(quick: bool = False) -> dict:
     setup = laws()
     p, k = setup["params"], setup["k"]
     D = p.D
-    n = 40 if quick else 100
+    n = 24 if quick else 100
     t_law = np.linspace(0.0, 4.0 * setup["mean"], n)
-    t = np.logspace(-3, 3, n)
+    # quick: from 10 ms, where the drum's law needs the fewest Bromwich terms (the costly part)
+    t = np.logspace(-2 if quick else -3, 3, n)
     out = {"t_law": t_law, "t": t, "D": D, "k": k, "mean": setup["mean"], "L": p.L, "rows": {}}
     for label, law in setup["laws"].items():
         kern = MobileImmobile(D, k, law)
