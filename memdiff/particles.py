@@ -413,25 +413,7 @@ def renewal(n_particles, *, D, k, bed, t, L=1.0, x0=0.0, start="equilibrium", se
     D = _validate.positive("D", D)
     if not isinstance(bed, residence.ResidenceLaw):
         raise TypeError(f"bed must be a memdiff.residence.ResidenceLaw, got {bed!r}")
-    if flowing is None:
-        if k is None:
-            raise ValueError("k must be a finite number > 0 (the rate of leaving the flowing layer) when flowing is None, "
-                             "got None")
-        k = _validate.positive("k", k)
-        mean_f = 1.0 / k
-    else:
-        if not isinstance(flowing, residence.ResidenceLaw):
-            raise TypeError(f"flowing must be None or a memdiff.residence.ResidenceLaw, got {flowing!r}")
-        mean_f = float(flowing.mean)
-        if not (math.isfinite(mean_f) and mean_f > 0):
-            raise ValueError(f"flowing must have a finite mean > 0 (a flowing-layer transit is short), got {flowing!r} "
-                             f"with mean {mean_f!r}")
-        if k is not None:
-            k_value = _validate.positive("k", k)
-            if not math.isclose(k_value, 1.0 / mean_f, rel_tol=1e-12):
-                raise ValueError(f"k must be None or 1/flowing.mean = {1.0 / mean_f!r} with a flowing law (its stays "
-                                 f"replace Exp(k)), got {k!r}")
-        k = 1.0 / mean_f
+    k, mean_f = residence.layer_stay(k, flowing)
     t = _times(t)
     L = _half_length(L)
     x0 = _initial_positions(x0, n, L)

@@ -1417,3 +1417,26 @@ class TumblerBed(ResidenceLaw):
 
     def _laplace_pdf(self, s):
         return self._transforms(s)[1]
+
+
+def layer_stay(k, flowing) -> tuple[float, float]:
+    """``(k, mean)`` of the flowing-layer stays, checked: Exp(k) when ``flowing`` is None, else the
+    finite-mean law ``flowing``, with ``k`` None or equal to 1/flowing.mean (its stays replace Exp(k)).
+    The one check of the renewal grains (:func:`memdiff.particles.renewal`) and their reference
+    (:func:`memdiff.exact.renewal_modes`)."""
+    if flowing is None:
+        if k is None:
+            raise ValueError("k must be a finite number > 0 (the rate of leaving the flowing layer) when flowing is None, "
+                             "got None")
+        k = _validate.positive("k", k)
+        return k, 1.0 / k
+    if not isinstance(flowing, ResidenceLaw):
+        raise TypeError(f"flowing must be None or a memdiff.residence.ResidenceLaw, got {flowing!r}")
+    mean_f = float(flowing.mean)
+    if not (math.isfinite(mean_f) and mean_f > 0):
+        raise ValueError(f"flowing must have a finite mean > 0 (a flowing-layer transit is short), got {flowing!r} "
+                         f"with mean {mean_f!r}")
+    if k is not None and not math.isclose(_validate.positive("k", k), 1.0 / mean_f, rel_tol=1e-12):
+        raise ValueError(f"k must be None or 1/flowing.mean = {1.0 / mean_f!r} with a flowing law (its stays "
+                         f"replace Exp(k)), got {k!r}")
+    return 1.0 / mean_f, mean_f

@@ -111,21 +111,9 @@ def renewal_modes(mu, t, *, D, k, bed, start="equilibrium", flowing=None):
     if start not in STARTS:
         raise ValueError(f"start must be one of {', '.join(map(repr, STARTS))}, got {start!r}")
     mean_b = float(bed.mean)
+    k_layer, mean_f = residence.layer_stay(k, flowing)
     if flowing is None:
-        if k is None:
-            raise ValueError("k must be a finite number > 0 (the rate of leaving the flowing layer) when flowing is None, "
-                             "got None")
-        k = _validate.positive("k", k)
-        mean_f = 1.0 / k
-    else:
-        if not isinstance(flowing, residence.ResidenceLaw):
-            raise TypeError(f"flowing must be None or a memdiff.residence.ResidenceLaw, got {flowing!r}")
-        mean_f = float(flowing.mean)
-        if not (math.isfinite(mean_f) and mean_f > 0):
-            raise ValueError(f"flowing must have a finite mean > 0 (a flowing-layer transit is short), got {flowing!r} "
-                             f"with mean {mean_f!r}")
-        if k is not None and not math.isclose(_validate.positive("k", k), 1.0 / mean_f, rel_tol=1e-12):
-            raise ValueError(f"k must be None or 1/flowing.mean = {1.0 / mean_f!r} with a flowing law, got {k!r}")
+        k = k_layer
     if start == "equilibrium" and not math.isfinite(mean_b):
         raise ValueError(f"start='equilibrium' needs a bed law of finite mean, got {bed!r} with mean {mean_b!r}: it has "
                          "no equilibrium (the grains age); use start='mobile'")
