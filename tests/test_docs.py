@@ -86,12 +86,22 @@ def _particles_block():
     assert ns["best"].model == "jeffreys"
 
 
+def _residence_block():
+    ns = _NS
+    lines = ns["stdout"].splitlines()
+    assert lines[0] == "0.7331 s" and abs(ns["bed"].mean - ns["bed"].little_mean()) < 1e-12
+    assert np.max(np.abs(ns["modes"] - ns["same"])) < 1e-13
+    exponents = np.array(lines[1].strip("[]").split(), dtype=float)
+    assert np.all((exponents > 0.6) & (exponents < 0.72))  # "near gamma"
+
+
 CLAIMS = {
     ("README.md", "print(p.beta, p.Da)"): _first_block,
     ("README.md", "apparent_exponent(p.jeffreys()"): _apparent_block,
     ("README.md", 'sol.save("run.nc")'): _files_block,
     ("README.md", "memdiff.sweep(spec"): _sweep_block,
     ("particles-and-fitting.md", "grains.moments(\"all\")"): _particles_block,
+    ("residence-times.md", "TumblerBed.from_parameters"): _residence_block,
 }
 _NS: dict = {}
 
