@@ -98,11 +98,7 @@ the exact semi-discrete solution, and the solution changes by about 0.1 tol max|
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import math
-import re
-import sys
 import warnings
 from dataclasses import dataclass
 from functools import lru_cache
@@ -289,54 +285,16 @@ def _fit_cached(kernel, t_min, t_max, tol, max_terms) -> FittedSum:
         return _fit(kernel, t_min, t_max, tol, max_terms)
 
 
-@contextlib.contextmanager
 def _one_blas_thread():
-    """OpenBLAS on one thread while the fit runs, as ``threadpoolctl.threadpool_limits(1)`` would.
+    """BLAS on one thread while the fit runs (``threadpoolctl``; previous limits restored on exit).
 
     The fit makes a few thousand LAPACK calls on matrices of about 700 x 30, and OpenBLAS threads
     them: measured 84 s against 6.9 s on one thread for the same fit (Tempered kernel, tol 1e-8,
-    2 cores with a load of 5). The previous thread counts are restored; where no OpenBLAS is
-    found (another BLAS, another platform) nothing changes."""
-    restore = []
-    try:
-        for lib in _openblas_libraries():
-            for suffix in ("64_", ""):
-                get = _symbol(lib, "get", suffix)
-                set_ = _symbol(lib, "set", suffix)
-                if get is not None and set_ is not None:
-                    previous = int(get())
-                    set_(ctypes.c_int(1))
-                    restore.append((set_, previous))
-                    break
-    except (OSError, ValueError, AttributeError):
-        pass
-    try:
-        yield
-    finally:
-        for set_, previous in restore:
-            set_(ctypes.c_int(previous))
+    2 cores with a load of 5). One thread also makes the fit the same in every process, which a
+    checkpointed run's resume relies on."""
+    from threadpoolctl import threadpool_limits
 
-
-def _symbol(lib, what: str, suffix: str):
-    """``[scipy_]openblas_{get,set}_num_threads[64_]`` of a loaded library, or None."""
-    for prefix in ("scipy_openblas", "openblas"):
-        f = getattr(lib, f"{prefix}_{what}_num_threads{suffix}", None)
-        if f is not None:
-            return f
-    return None
-
-
-@lru_cache(maxsize=1)
-def _openblas_libraries() -> tuple:
-    """The OpenBLAS libraries loaded in this process (Linux: from /proc/self/maps)."""
-    if not sys.platform.startswith("linux"):
-        return ()
-    try:
-        with open("/proc/self/maps") as maps:
-            paths = sorted(set(re.findall(r"(/\S*openblas\S*\.so\S*)", maps.read())))
-        return tuple(ctypes.CDLL(p) for p in paths)
-    except OSError:
-        return ()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _log_grid(lo: float, hi: float, per_decade: int, offset: float = 0.0) -> np.ndarray:
