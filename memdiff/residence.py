@@ -243,6 +243,13 @@ class ResidenceLaw(ABC):
     completely_monotone: ClassVar[bool] = False
     mean: float
 
+    @property
+    def contour_safe(self) -> bool:
+        """Whether transforms built on this law may be inverted on a contour (completely monotone
+        and not delayed: every pole on the negative real axis); otherwise the Bromwich line. The one
+        place this choice is made for kernels, renewal modes and renewal moments."""
+        return bool(self.completely_monotone) and not self.delayed
+
     # -- what each law defines --
     @abstractmethod
     def _survival(self, t: np.ndarray) -> np.ndarray: ...

@@ -100,7 +100,7 @@ def renewal_moments(t, *, D, k, bed, observer="mobile", start="equilibrium"):
                      24.0 * weight * N * D**2 / A**3]
         return np.stack(cols, axis=-1)
 
-    out = invert_laplace(transforms, t, delayed=bed.delayed or not bed.completely_monotone)
+    out = invert_laplace(transforms, t, delayed=not bed.contour_safe)
     out = out.reshape(out.shape[:-1] + (len(observers), 3))
     if isinstance(observer, str):
         out = out[..., 0, :]

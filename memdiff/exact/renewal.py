@@ -128,8 +128,9 @@ def renewal_modes(mu, t, *, D, k, bed, start="equilibrium", flowing=None):
         return mobile, frozen
     muD = mu * D
     # The contour bends into the left half-plane: valid only when every singularity is on the
-    # negative real axis, which completely monotone laws guarantee; otherwise the Bromwich line.
-    delayed = not all(_completely_monotone(law) for law in (bed, flowing) if law is not None)
+    # negative real axis, which completely monotone laws guarantee (a reversible chain on their
+    # phases); other laws put poles off it or grow like e^{-s tau}: the Bromwich line.
+    delayed = not all(law.contour_safe for law in (bed, flowing) if law is not None)
     if flowing is None:
         parts = _exponential_layer(muD, k, bed, start, m0)
     else:
@@ -166,20 +167,6 @@ def renewal_modes(mu, t, *, D, k, bed, start="equilibrium", flowing=None):
     return mobile, frozen
 
 
-def _completely_monotone(law) -> bool:
-    """Whether the law's survival function is completely monotone (a mixture of exponentials).
-
-    Then the alternation is a reversible Markov chain on the laws' phases (a phase picked at each
-    entry, left at its rate; detailed balance holds with weights p_i/a_i), the mode factor adds a
-    symmetric loss on the mobile phases, and every pole of m̂ and b̂ is on the negative real axis,
-    where the contour of :func:`memdiff.exact.invert_laplace` encloses it. Other laws can put poles
-    off the axis (a narrow Gamma law: m(t) oscillates), and laws with atoms or bounded support
-    (``law.delayed``) grow like e^{-sτ} to the left; both take the Bromwich line. Exponential,
-    Mittag-Leffler (0 < γ <= 1), its tempered form, and Gamma with shape <= 1 are completely monotone.
-    """
-    if getattr(law, "delayed", True):
-        return False
-    return bool(getattr(law, "completely_monotone", False))  # unknown: the line is valid for every law
 
 
 def _exponential_layer(muD, k, bed, start, m0):

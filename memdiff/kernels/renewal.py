@@ -52,7 +52,7 @@ class _Renewal(MemoryKernel):
         unless the bed law is completely monotone (then every pole of 1/(s + μK̂) is on the negative
         real axis, inside the contour). Laws with atoms or bounded support (transforms with
         e^{-sτ}) and narrow laws (Gamma of shape > 1: oscillating modes) take the line."""
-        return not (self.bed.completely_monotone and not self.bed.delayed)
+        return not self.bed.contour_safe
 
     def laplace(self, s) -> np.ndarray:
         r""":math:`\hat K(s) = D/(1 + k\hat\Phi_b(s))` (complex s, cut plane)."""
