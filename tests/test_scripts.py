@@ -84,11 +84,14 @@ def test_laplace_benchmark_quick(tmp_path):
     out = tmp_path / "laplace.json"
     r = _run(ROOT / "experiments" / "bench" / "laplace.py", "--quick", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert json.loads(out.read_text())["cases"]
+    cases = json.loads(out.read_text())["cases"]
+    assert cases and all(c["max_abs_error"] < 1e-10 for c in cases)
 
 
 def test_fitted_sum_benchmark_quick(tmp_path):
     out = tmp_path / "fitted.json"
     r = _run(ROOT / "experiments" / "bench" / "fitted.py", "--quick", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    assert out.stat().st_size > 0
+    res = json.loads(out.read_text())
+    assert res["scheme"] == "exponential" and res["fit_error"] <= res["tol"]
+    assert res["relative_mass_change"] < 1e-12
