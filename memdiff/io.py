@@ -119,10 +119,12 @@ def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
         a.fail("dt", f"the largest step of step_times, {largest!r}", attrs.get("dt"))
     wall_time = a.real("wall_time", attrs.get("wall_time"), lo=0.0)
     tol = None
-    if scheme == "soe":
+    if scheme == "soe" or ("tol" in attrs and "tol" in schemes.get(scheme).options):
+        # soe always records its tolerance; a scheme with a tol option records it when it used one
+        # (exponential with a sum fitted to a kernel without an exact one)
         tol = a.real("tol", attrs.get("tol"), lo=0.0, hi=1.0, lo_open=True, hi_open=True)
     elif "tol" in attrs:
-        a.fail("tol", f"absent for scheme {scheme!r} (a tolerance is the soe scheme's)", attrs["tol"])
+        a.fail("tol", f"absent for scheme {scheme!r} (it takes no tolerance)", attrs["tol"])
     z = v.array("z", arrays["z"][1], shape=(grid.n_cells,), rule=f"(n_cells,) = ({grid.n_cells},)")
     if np.any(np.abs(z - grid.z) > 1e-9 * grid.dz):
         i = int(np.argmax(np.abs(z - grid.z)))

@@ -244,8 +244,8 @@ FILE_CASES = [  # (file, changes, what the message says)
     ("graded", dict(attrs={"time_grid_uniform": np.int32(1)}), r"'time_grid_uniform': must be 0 for step times that are not "
                                                                r"equal to rounding, got 1 \(equal_steps: "),
     ("gl", dict(attrs={"time_grid_uniform": np.int32(2)}), r"'time_grid_uniform': must be an integer in \[0, 1\], got 2$"),
-    ("gl", dict(attrs={"tol": 1e-10}), r"file attribute 'tol': must be absent for scheme 'gl' \(a tolerance is the soe "
-                                       r"scheme's\), got 1e-10$"),
+    ("gl", dict(attrs={"tol": 1e-10}), r"file attribute 'tol': must be absent for scheme 'gl' \(it takes no "
+                                       r"tolerance\), got 1e-10$"),
     ("soe", dict(attrs={"tol": None}), r"file attribute 'tol': must be a finite number > 0 and < 1, got None$"),
     ("soe", dict(attrs={"tol": 2.0}), r"file attribute 'tol': must be a finite number > 0 and < 1, got 2.0$"),
     ("gl", dict(attrs={"memdiff_format": np.array([1, 2], dtype=np.int32)}), r"is not a memdiff solution file \(no "

@@ -169,3 +169,15 @@ def test_bad_renewal_kernel_arguments():
         analysis.msd_renewal([1.0], D=1.0, k=1.0, bed=residence.MittagLeffler(0.5, 1.0))
     with pytest.raises(ValueError, match="observer"):
         analysis.msd_renewal([1.0], D=1.0, k=1.0, bed=residence.Exponential(1.0), observer="frozen")
+
+
+def test_a_fitted_exponential_run_saves_and_loads(tmp_path):
+    """The file of a run with a fitted sum records its tol, and load() accepts it (it refused it)."""
+    tk = kernels.Tempered(D=1.0, k=200.0, gamma=0.6, tau=1e-3, cutoff=1.0)
+    g = memdiff.Grid(40)
+    sol = memdiff.solve(tk, g, np.where(np.abs(g.z) < 0.2, 2.5, 0.0), t_final=0.01, dt=1e-4, save_at=[0.0, 0.01])
+    assert sol.scheme == "exponential"
+    sol.save(tmp_path / "run.nc")
+    again = memdiff.load(tmp_path / "run.nc")
+    np.testing.assert_array_equal(again.c, sol.c)
+    assert again.scheme == "exponential"
