@@ -74,7 +74,9 @@ def msd_kernel(kernel, t) -> np.ndarray:
     for kernels with :meth:`~memdiff.kernels.MemoryKernel.laplace` (the renewal kernels of
     :mod:`memdiff.kernels.renewal`: the MSD of the mobile grains at equilibrium); adaptive
     quadrature (``scipy.integrate.quad``) otherwise.
-    For :class:`~memdiff.kernels.Jeffreys` it is :func:`msd_jeffreys`.
+    For :class:`~memdiff.kernels.Jeffreys` it is :func:`msd_jeffreys`. A kernel with a
+    ``time_change`` :math:`\theta(t)` (the heat equation of unit diffusivity on the clock θ)
+    has :math:`\mathrm{MSD} = 2\theta(t)`, checked first.
     """
     from scipy.integrate import quad
 
@@ -83,6 +85,10 @@ def msd_kernel(kernel, t) -> np.ndarray:
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a MemoryKernel, got {kernel!r}")
     t = _validate.nonnegative_times("t", t)
+    clock = getattr(kernel, "time_change", None)  # first: such a kernel's other methods do not describe its flux
+    if clock is not None:
+        with np.errstate(over="ignore"):  # an MSD beyond the double range is inf
+            return 2.0 * np.broadcast_to(np.asarray(clock(t), dtype=float), t.shape).copy()
     if type(kernel) is Jeffreys:  # D_loc + sum w/a = D_F cancels for small beta: use the closed form
         return msd_jeffreys(t, D=kernel.D, k=kernel.k, beta=kernel.beta)
     if type(kernel) is Fickian:
