@@ -362,7 +362,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--L", type=float, help="half-length (default 1)")
     s.add_argument("--ic", choices=("pulse", "gaussian"), help="unit-area band (default) or Gaussian")
     s.add_argument("--ell", type=float, help="band half-width (Gaussian width) as a fraction of L (default 0.2)")
-    s.add_argument("--scheme", help="exponential, gl, l1, soe or product (default: chosen for the kernel and step count)")
+    s.add_argument("--scheme", help="exponential, gl, l1, soe, product or time_change (default: chosen for the kernel "
+                   "and step count)")
     s.add_argument("--tol", type=float, default=None, help="SOE tolerance (scheme soe)")
     s.add_argument("--n-saves", type=int, default=None, help="evenly spaced saved times (default: up to 1001)")
     s.add_argument("--out", type=Path, help="the NetCDF file to write (with --resume, default: the file the checkpoint "

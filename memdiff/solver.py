@@ -16,13 +16,15 @@ convolution rule (:mod:`memdiff.quadrature`):
   and second order; the first step is taken as geometric backward-Euler sub-steps
   (:func:`memdiff.integrator.start_substeps`);
 - power law: L1 (direct or with a sum-of-exponentials history) or GL, ℓ = 0;
-- product rule: BDF2 after one backward-Euler step.
+- product rule: BDF2 after one backward-Euler step;
+- a local flux with a time-dependent diffusivity (a kernel's ``time_change`` θ(t)): the heat
+  equation in the clock θ, by the exponential scheme at the step times θ(t_n).
 
 The schemes live in :mod:`memdiff.schemes` (one module each), the time loop in
 :mod:`memdiff.integrator`; this module chooses, builds and runs them, and resumes checkpoints.
 
 Uniform and graded time grids (:class:`memdiff.TimeGrid`) are accepted by the
-``exponential``, ``l1`` and ``soe`` rules; ``gl`` and ``product`` are uniform-only.
+``exponential``, ``l1``, ``soe`` and ``time_change`` schemes; ``gl`` and ``product`` are uniform-only.
 
 The history starts empty: no flux memory before t = 0, so :math:`q(0) = -D_\text{loc}\partial_z c`.
 """
@@ -36,6 +38,7 @@ import numpy as np
 from . import _backend, _checkpoint, _validate, integrator, schemes
 from ._stack import caller_stacklevel
 from .grid import Grid
+from .schemes.base import refusal, time_changed
 from .schemes._checks import MAX_HISTORY_ROUNDING, MAX_IMPLICIT_COEFFICIENT, SOE_MIN_ALPHA, check_soe_alpha
 from .solution import Solution
 from .timegrid import TimeGrid
@@ -60,9 +63,9 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         it is reported as ``Solution.dt``.
     time_grid : TimeGrid, optional
         Instead of ``t_final`` and ``dt``: any step times, e.g.
-        ``TimeGrid.graded(t_final, n_steps, grading)`` (schemes exponential, l1, soe).
+        ``TimeGrid.graded(t_final, n_steps, grading)`` (schemes exponential, l1, soe, time_change).
     scheme : str, optional
-        ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"``, ``"product"`` or any scheme registered
+        ``"exponential"``, ``"gl"``, ``"l1"``, ``"soe"``, ``"product"``, ``"time_change"`` or any scheme registered
         with :func:`memdiff.schemes.register` (see :mod:`memdiff.schemes`). ``None`` picks the natural rule for the kernel:
         ``"exponential"`` for an exponential sum (Fickian, Jeffreys), and with a fitted sum
         (:func:`memdiff.quadrature.fit_exponential_sum`, to ``tol``) for a residence-time kernel
@@ -70,8 +73,9 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         up to ``quadrature.SOE_ABOVE_STEPS`` (2500) steps and ``"soe"`` beyond, where direct
         L1's O(n²) history is slower (the two agree to ``tol``), and ``"soe"`` whenever ``tol``
         is given; else ``"product"`` (delayed bed laws, which have no short sum, included; a
-        kernel whose fitted sum cannot meet ``tol`` falls back to it with a warning).
-        ``Solution.scheme`` names the rule that ran.
+        kernel whose fitted sum cannot meet ``tol`` falls back to it with a warning); and
+        ``"time_change"`` for a kernel with a ``time_change`` (:class:`~memdiff.kernels.GaussianAnomalous`),
+        which no other scheme runs. ``Solution.scheme`` names the rule that ran.
     save_at : array_like, optional
         Times in [0, t_final] to save; each snaps to the nearest step time. Default:
         every step, or 1001 evenly spaced steps when there are more than 1000.
@@ -135,11 +139,14 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
 
 def build_scheme(cls, kernel, grid, time_grid, c, *, source=None, backend=None, **options):
     """``cls(kernel, grid, time_grid, c, ...)`` after the checks every scheme shares: the kernel is
-    supported and a uniform-only scheme gets uniform steps (``ValueError`` naming both otherwise)."""
-    if not cls.supports(kernel):
+    accepted (:meth:`memdiff.schemes.Scheme.accepts`: supported, and a kernel with a ``time_change``
+    only by a scheme that runs one) and a uniform-only scheme gets uniform steps (``ValueError``
+    naming both otherwise)."""
+    if not cls.accepts(kernel):
         ok = schemes.available(kernel)
-        raise ValueError(f"scheme {cls.name!r} does not support kernel {type(kernel).__name__}; "
-                         f"schemes for it: {', '.join(ok) if ok else 'none'}")
+        why = (f"{refusal(cls.name, kernel)}; " if time_changed(kernel) and not cls.runs_time_change else
+               f"scheme {cls.name!r} does not support kernel {type(kernel).__name__}; ")
+        raise ValueError(f"{why}schemes for it: {', '.join(ok) if ok else 'none'}")
     if not time_grid.is_uniform and not cls.graded:
         graded = [n for n in schemes.available(kernel) if schemes.get(n).graded]
         raise ValueError(f"time_grid: scheme {cls.name!r} supports uniform time grids only, got a non-uniform one "
@@ -215,7 +222,10 @@ def _warn_if_ill_posed(kernel) -> None:
     """A kernel whose memory takes away more than its local part gives, D_loc + ∫K_reg < 0, has a
     negative long-time diffusivity: the continuum problem is then ill-posed (short waves grow
     without bound) and no scheme can converge. Checked for exponential sums, where the
-    integral is exact."""
+    integral is exact. A kernel with a ``time_change`` has no constant local part to weigh: its
+    diffusivity dθ/dt > 0 is well posed by the contract (θ strictly increasing)."""
+    if time_changed(kernel):
+        return
     es = kernel.exponential_sum()
     if es is None or es.weights.size == 0:
         return

@@ -11,9 +11,20 @@ and a *regular* part :math:`K_\\text{reg}(t)`, t > 0. A kernel may also offer
 - an exponential sum :math:`K_\\text{reg}(t) = \\sum_i w_i e^{-a_i t}` (exact,
   O(1)-memory history: the ``"exponential"`` rule), or
 - a Riemann-Liouville form :math:`q = -D_\\alpha\\,{}_0\\mathcal D_t^{1-\\alpha}\\partial_z c`
-  (the ``"gl"`` and ``"l1"`` rules).
+  (the ``"gl"`` and ``"l1"`` rules), or
+- a Laplace transform :math:`\\hat K(s)` (:meth:`~MemoryKernel.laplace`: the Laplace-exact
+  references of :mod:`memdiff.exact`, and ``"exponential"`` with a fitted sum when the memory
+  is completely monotone, :func:`memdiff.quadrature.fitted.fittable`).
 
 Any kernel whose regular part is integrable at 0 runs through ``"product"``.
+
+A kernel that is no convolution at all but a *local flux with a time-dependent diffusivity*,
+:math:`q = -D(t)\\,\\partial_z c`, offers instead a :attr:`~MemoryKernel.time_change`
+:math:`\\theta(t) = \\int_0^t D`, in whose clock the problem is the heat equation
+:math:`\\partial c/\\partial\\theta = \\partial^2 c/\\partial z^2` (exact: the walls do not move).
+That unlocks the ``"time_change"`` scheme and only it: every convolution scheme refuses such a
+kernel (:meth:`memdiff.schemes.Scheme.accepts`), whatever its other methods say.
+
 A kernel knows nothing about grids or time steps.
 """
 
@@ -21,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -67,7 +79,8 @@ class MemoryKernel(ABC):
     Subclasses are usually frozen dataclasses whose fields are the kernel's
     parameters; :attr:`params` returns them. They implement :meth:`regular`
     and, where it applies, override :attr:`local_diffusivity`,
-    :meth:`exponential_sum`, :attr:`riemann_liouville` and :attr:`integrable`.
+    :meth:`exponential_sum`, :attr:`riemann_liouville`, :attr:`integrable`, :meth:`laplace`,
+    or :attr:`time_change` (see the module docstring for what each unlocks).
     """
 
     #: registry name
@@ -109,6 +122,16 @@ class MemoryKernel(ABC):
     @property
     def riemann_liouville(self) -> RiemannLiouville | None:
         """The Riemann-Liouville form of the flux, if the kernel is a pure power law."""
+        return None
+
+    @property
+    def time_change(self) -> Callable[[np.ndarray], np.ndarray] | None:
+        r"""For a kernel whose flux is local with a time-dependent diffusivity, :math:`q = -D(t)\,\partial_z c`:
+        the clock :math:`\theta(t) = \int_0^t D(s)\,ds`, a vectorised callable (array of times t >= 0 →
+        array of the same shape) with :math:`\theta(0) = 0`, strictly increasing and finite, such that the
+        problem is :math:`\partial c/\partial\theta = \partial^2 c/\partial z^2`. None (the default) for a
+        convolution kernel. A kernel with one runs under scheme ``"time_change"`` only; its
+        :attr:`local_diffusivity`, :meth:`regular` and :meth:`exponential_sum` do not describe its flux."""
         return None
 
     @property

@@ -19,6 +19,10 @@ whose memory is completely monotone, to a tolerance measured in the time domain.
 ``select(kernel, None, n_steps=n)`` picks the natural rule: ``exponential`` when the kernel
 offers an exponential sum; for a power law ``l1``, or ``soe`` beyond :data:`SOE_ABOVE_STEPS`
 steps (or when an SOE ``tol`` is given); else ``product``.
+
+A kernel with a :attr:`~memdiff.kernels.MemoryKernel.time_change` (a local flux with a
+time-dependent diffusivity) is no convolution: no rule applies to it (:func:`available` lists
+none, :func:`select` refuses it); the scheme ``time_change`` of :mod:`memdiff.schemes` runs it.
 """
 
 from __future__ import annotations
@@ -98,7 +102,10 @@ for _rule in (Exponential, GrunwaldLetnikov, L1, ProductTrapezoid, SumOfExponent
 
 
 def available(kernel: MemoryKernel | None = None) -> list[str]:
-    """Names of the registered rules; with ``kernel``, only those that support it."""
+    """Names of the registered rules; with ``kernel``, only those that support it (none for a
+    kernel with a ``time_change``, which is no convolution)."""
+    if getattr(kernel, "time_change", None) is not None:
+        return []
     return [n for n, r in _RULES.items() if kernel is None or r.supports(kernel)]
 
 
@@ -119,6 +126,12 @@ def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | No
     """
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a memdiff.kernels.MemoryKernel, got {kernel!r}")
+    if kernel.time_change is not None:
+        # its zero memory and undefined local part would read as a kernel it is not
+        what = "no rule applies" if scheme is None else f"scheme {scheme!r} (a convolution rule) does not apply"
+        raise ValueError(f"{what} to kernel {type(kernel).__name__} ({kernel!r}): its flux is local with a "
+                         "time-dependent diffusivity, not a convolution (kernel.time_change is set); scheme "
+                         "'time_change' of memdiff.schemes runs it")
     if scheme is None:
         for name in _PREFERENCE + tuple(n for n in _RULES if n not in _PREFERENCE):
             if name in _RULES and _RULES[name].supports(kernel):

@@ -9,6 +9,9 @@ name               kernels                                        order in Δt  
 ``l1``             Riemann-Liouville power law                    2-α; 1          yes
 ``soe``            Riemann-Liouville power law (fast L1)          as ``l1``       yes
 ``product``        any kernel integrable at 0                     2               no
+``time_change``    local flux with a time-dependent diffusivity   2 in θ(t)       yes
+                   (``time_change``: GaussianAnomalous); the
+                   heat equation in θ by ``exponential``
 =================  =============================================  ==============  ========
 
 A scheme (:class:`Scheme`) declares what it supports, owns its weights and its state, and
@@ -18,6 +21,11 @@ functions of :mod:`memdiff.quadrature`. Adding a scheme is one new module with a
 
 Convolution rules registered with :func:`memdiff.quadrature.register` are schemes too: their
 plan is stepped by the direct-history room (uniform steps) or the exponential one.
+
+A kernel with a :attr:`~memdiff.kernels.MemoryKernel.time_change` is no convolution: only a scheme
+that :attr:`~Scheme.runs_time_change` (``time_change``) runs it, and the registry asks
+:meth:`Scheme.accepts`, not :meth:`Scheme.supports` alone, so every other scheme refuses it,
+the registered ones and those of registered rules included.
 """
 
 from __future__ import annotations
@@ -26,15 +34,16 @@ from .. import _validate, quadrature
 from ..kernels import MemoryKernel
 from ..quadrature import fitted
 from ._rule import scheme_of_rule
-from .base import Scheme
+from .base import Scheme, refusal, time_changed
 from .exponential import ExponentialScheme, NaturalExponentialScheme
 from .gl import GLScheme
 from .l1 import L1Scheme
 from .product import ProductScheme
 from .soe import SOEScheme
+from .time_change import TimeChangeScheme
 
 __all__ = ["ExponentialScheme", "GLScheme", "L1Scheme", "NaturalExponentialScheme", "ProductScheme", "SOEScheme", "Scheme",
-           "available", "get", "register", "select", "unregister"]
+           "TimeChangeScheme", "available", "get", "register", "select", "unregister"]
 
 _SCHEMES: dict[str, type[Scheme]] = {}
 _FROM_RULES: dict[type, type[Scheme]] = {}
@@ -69,7 +78,7 @@ def available(kernel: MemoryKernel | None = None) -> list[str]:
     """Names of the registered schemes (and rules of :mod:`memdiff.quadrature`); with ``kernel``,
     only those that support it."""
     names = list(_SCHEMES) + [n for n in quadrature.available() if n not in _SCHEMES]
-    return [n for n in names if kernel is None or get(n).supports(kernel)]
+    return [n for n in names if kernel is None or get(n).accepts(kernel)]
 
 
 def get(name: str) -> type[Scheme]:
@@ -103,9 +112,18 @@ def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | No
     its natural scheme, not a fallback. When the fit finds no sum that meets ``tol`` on the
     run's lags (e.g. a Gamma bed law of shape > 1: complex poles), the run falls back to
     ``product`` with a RuntimeWarning naming why (:class:`NaturalExponentialScheme`, which the
-    fit needs the time grid to decide); ``Solution.scheme`` names the one that ran."""
+    fit needs the time grid to decide); ``Solution.scheme`` names the one that ran.
+
+    A kernel with a :attr:`~memdiff.kernels.MemoryKernel.time_change` runs ``time_change`` (the
+    first registered scheme that :attr:`~Scheme.runs_time_change`); every other scheme refuses it."""
     if not isinstance(kernel, MemoryKernel):
         raise TypeError(f"kernel must be a memdiff.kernels.MemoryKernel, got {kernel!r}")
+    if scheme is None and time_changed(kernel):
+        for cls in _SCHEMES.values():
+            if cls.runs_time_change and cls.accepts(kernel):
+                return cls
+        raise ValueError(f"no scheme supports kernel {kernel!r} (it has a time_change, and no registered scheme "
+                         f"runs one); schemes: {', '.join(available())}")
     if scheme is None:
         try:
             cls = get(quadrature.select(kernel, None, n_steps=n_steps, tol=tol).name)
@@ -114,12 +132,14 @@ def select(kernel: MemoryKernel, scheme: str | None = None, *, n_steps: int | No
             return cls
         except ValueError:
             for name in _SCHEMES:
-                if _SCHEMES[name].supports(kernel):
+                if _SCHEMES[name].accepts(kernel):
                     return _SCHEMES[name]
             raise ValueError(f"no scheme supports kernel {kernel!r}; schemes: {', '.join(available())}") from None
     cls = get(scheme)
-    if not cls.supports(kernel):
+    if not cls.accepts(kernel):
         ok = available(kernel)
+        if time_changed(kernel) and not cls.runs_time_change:
+            raise ValueError(f"{refusal(scheme, kernel)}; schemes for it: {', '.join(ok) if ok else 'none'}")
         why = ""
         if issubclass(cls, ExponentialScheme) and kernel.has_laplace and kernel.riemann_liouville is None:
             why = f" ({fitted.refusal(kernel)})"  # a Laplace kernel whose sum is not fitted: say why
@@ -133,3 +153,4 @@ for _cls, _rule in ((ExponentialScheme, quadrature.Exponential), (GLScheme, quad
                     (SOEScheme, quadrature.SumOfExponentialsL1)):
     _cls.rule = _rule  # the rule whose weights it steps: a replaced rule is then stepped by its own plan
     register(_cls)
+register(TimeChangeScheme)  # no rule of its own: it steps the heat equation with ExponentialScheme

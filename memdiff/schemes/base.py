@@ -24,7 +24,20 @@ import numpy as np
 
 from .. import _backend
 
-__all__ = ["Scheme"]
+__all__ = ["Scheme", "refusal", "time_changed"]
+
+
+def time_changed(kernel) -> bool:
+    """Whether ``kernel`` offers a :attr:`~memdiff.kernels.MemoryKernel.time_change` (a kernel class
+    written before the attribute existed, not subclassing MemoryKernel, counts as without)."""
+    return getattr(kernel, "time_change", None) is not None
+
+
+def refusal(scheme: str, kernel) -> str:
+    """Why scheme ``scheme``, a convolution scheme, does not run the time-changed ``kernel``."""
+    return (f"scheme {scheme!r} does not support kernel {type(kernel).__name__} ({kernel!r}): its flux is local with "
+            "a time-dependent diffusivity, not a convolution (kernel.time_change is set), and only scheme "
+            "'time_change' runs it, as the heat equation in the clock theta(t)")
 
 
 class Scheme(ABC):
@@ -55,11 +68,27 @@ class Scheme(ABC):
     graded: ClassVar[bool] = False
     #: keyword options :func:`memdiff.solve` passes through, e.g. ``("tol",)``; None values are omitted
     options: ClassVar[tuple[str, ...]] = ()
+    #: runs kernels with a :attr:`~memdiff.kernels.MemoryKernel.time_change` (a local flux with a
+    #: time-dependent diffusivity, no convolution); every scheme without it refuses them (:meth:`accepts`)
+    runs_time_change: ClassVar[bool] = False
 
     @classmethod
     @abstractmethod
     def supports(cls, kernel) -> bool:
         """Whether this scheme can apply ``kernel``."""
+
+    @classmethod
+    def accepts(cls, kernel) -> bool:
+        """Whether this scheme may run ``kernel``: :meth:`supports` it, and the kernel has no
+        :attr:`~memdiff.kernels.MemoryKernel.time_change` unless the scheme :attr:`runs_time_change`.
+
+        The registry (:func:`memdiff.schemes.available`, :func:`~memdiff.schemes.select`) and
+        :func:`memdiff.solver.build_scheme` ask this, never :meth:`supports` alone: a time-changed
+        kernel is no convolution, and a convolution scheme would read its zero memory and
+        meaningless local part as a kernel of its own (every scheme registered by a user included)."""
+        if time_changed(kernel) and not cls.runs_time_change:
+            return False
+        return bool(cls.supports(kernel))
 
     @classmethod
     @abstractmethod
@@ -72,6 +101,8 @@ class Scheme(ABC):
         if unknown:
             allowed = ", ".join(self.options) if self.options else "none"
             raise TypeError(f"scheme {self.name!r} takes no option(s) {', '.join(unknown)} (its options: {allowed})")
+        if time_changed(kernel) and not self.runs_time_change:
+            raise ValueError(refusal(self.name, kernel))
         self.kernel = kernel
         self.grid = grid
         self.time_grid = time_grid
