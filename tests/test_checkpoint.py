@@ -298,7 +298,7 @@ CONFIG_CASES = [  # (scheme, config entries changed, what the message says)
                                                               r"'power_law' accepts, got .* \(alpha must be a finite number in"),
     ("gl", dict(kernel_params={"D_alpha": 1.0}), r"accepts, got \{'D_alpha': 1.0\} \(kernel 'power_law' needs parameters "
                                                  r"D_alpha, alpha; missing: alpha\)$"),
-    ("gl", dict(scheme="nope"), r"'config.scheme': must be one of 'exponential', 'gl', 'l1', 'product', 'soe', got 'nope'$"),
+    ("gl", dict(scheme="nope"), r"'config.scheme': must be one of 'exponential', 'gl', 'l1', 'product', 'soe', 'time_change', got 'nope'$"),
     ("exponential", dict(scheme="gl"), r"'config.scheme': must be a scheme for kernel 'jeffreys' \(exponential, product\), "
                                        r"got 'gl'$"),
     ("gl", dict(tol=1e-8), r"'config.tol': must be null for scheme 'gl' \(it takes no tolerance; soe does\), got 1e-08$"),

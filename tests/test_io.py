@@ -225,7 +225,7 @@ FILE_CASES = [  # (file, changes, what the message says)
     ("gl", dict(attrs={"kernel_params": '{"D_alpha": 1.0, "alpha": 1.5}'}), r"'kernel_params': must be parameters that kernel "
                                                                             r"'power_law' accepts, got .*alpha must be"),
     ("gl", dict(attrs={"scheme": "nope"}), r"file attribute 'scheme': must be one of 'exponential', 'gl', 'l1', 'product', "
-                                           r"'soe', got 'nope'$"),
+                                           r"'soe', 'time_change', got 'nope'$"),
     ("gl", dict(attrs={"scheme": "exponential"}), r"'scheme': must be a scheme for kernel 'power_law' \(gl, l1, soe\), got "
                                                   r"'exponential'$"),
     ("gl", dict(attrs={"n_cells": np.int32(25)}), r"file attribute 'n_cells': must be the length of z, 24, got 25$"),

@@ -41,6 +41,15 @@ class DisplacementMoments:
         time, so the errors are correlated); computed when ``covariance=True``. It is
         what :func:`memdiff.fit.fit_msd` needs as ``sigma`` for a generalised
         least-squares fit.
+    cov : ndarray, shape (2 n_t, 2 n_t), or None
+        Joint covariance of the observables ``(msd[0], ..., msd[n_t-1], alpha2[0], ...,
+        alpha2[n_t-1])`` (MSD block first, then α₂, times in order within each; its
+        upper-left block is ``msd_cov``); computed when ``covariance=True``. What
+        :func:`memdiff.fit.fit_moments` fits with.
+    displacements : ndarray, shape (n_t, n_particles), or None
+        The displacements the moments were computed from (read-only copy, NaN where a grain
+        was not seen), kept when ``covariance=True``: :func:`memdiff.fit.fit_moments`
+        resamples them (a bootstrap over grains) when they are too few for ``cov``.
     """
 
     n: np.ndarray
@@ -50,6 +59,13 @@ class DisplacementMoments:
     msd_stderr: np.ndarray
     alpha2_stderr: np.ndarray
     msd_cov: np.ndarray | None = None
+    cov: np.ndarray | None = None
+    displacements: np.ndarray | None = None
+
+    @property
+    def n_grains(self) -> int:
+        """The fewest grains counted at any time: what the covariance was estimated from."""
+        return int(np.min(self.n))
 
 
 def displacement_moments(x, x0=0.0, *, covariance=False) -> DisplacementMoments:
@@ -64,7 +80,11 @@ def displacement_moments(x, x0=0.0, *, covariance=False) -> DisplacementMoments:
         Starting positions.
     covariance : bool
         Also return the covariance matrix of the MSD estimates across times (``msd_cov``),
-        over the grains seen at both times.
+        over the grains seen at both times, and the joint covariance of MSD and α₂ across
+        times (``cov``): with :math:`v = (d^2(t_1), \dots, d^4(t_1), \dots)` per grain, the
+        sample covariance of the means of v, carried to :math:`\alpha_2` by the delta method
+        (:math:`\partial\alpha_2/\partial\overline{d^2} = -2\overline{d^4}/(3\overline{d^2}^3)`,
+        :math:`\partial\alpha_2/\partial\overline{d^4} = 1/(3\overline{d^2}^2)`).
 
     Returns
     -------
@@ -97,14 +117,28 @@ def displacement_moments(x, x0=0.0, *, covariance=False) -> DisplacementMoments:
         g4 = 1.0 / (3.0 * m2**2)
         g2 = -2.0 * m4 / (3.0 * m2**3)
         a2_var = (g2 * g2 * v22 + 2.0 * g2 * g4 * v24 + g4 * g4 * v44) / n
-    cov = None
+    msd_cov = joint = kept = None
     if covariance:
         if x.ndim == 1:
-            cov = np.atleast_2d(v22 / n)
+            msd_cov = np.atleast_2d(v22 / n)
+            c22, c24, c44 = msd_cov, np.atleast_2d(v24 / n), np.atleast_2d(v44 / n)
         else:
             both = seen.astype(float) @ seen.T.astype(float)
-            cov = (dev2 @ dev2.T) / np.maximum(both - 1.0, 1.0) * both / np.outer(n, n)
+            scale = both / np.maximum(both - 1.0, 1.0) / np.outer(n, n)
+            c22 = (dev2 @ dev2.T) * scale
+            c24 = (dev2 @ dev4.T) * scale
+            c44 = (dev4 @ dev4.T) * scale
+            msd_cov = c22
+        G2, G4 = np.atleast_1d(g2), np.atleast_1d(g4)
+        with np.errstate(invalid="ignore"):
+            cross = c22 * G2[None, :] + c24 * G4[None, :]  # Cov(MSD_i, alpha2_j)
+            a2a2 = (G2[:, None] * G2[None, :] * c22 + G2[:, None] * G4[None, :] * c24
+                    + G4[:, None] * G2[None, :] * c24.T + G4[:, None] * G4[None, :] * c44)
+        joint = np.block([[c22, cross], [cross.T, a2a2]])
+        kept = np.array(x - x0, dtype=float, copy=True).reshape(-1, x.shape[-1])
+        for a in (msd_cov, joint, kept):
+            a.setflags(write=False)
     return DisplacementMoments(
         n=n, msd=m2, fourth=m4, alpha2=alpha2, msd_stderr=np.sqrt(v22 / n),
-        alpha2_stderr=np.sqrt(np.maximum(a2_var, 0.0)), msd_cov=cov,
+        alpha2_stderr=np.sqrt(np.maximum(a2_var, 0.0)), msd_cov=msd_cov, cov=joint, displacements=kept,
     )

@@ -29,6 +29,13 @@ def starts_from_data(model, t, m):
         else:
             alpha, D_alpha = 0.5, float(mp[-1] * math.gamma(1.5) / (2.0 * math.sqrt(tp[-1])))
         return [{"alpha": alpha, "D_alpha": D_alpha}, {"alpha": 0.9, "D_alpha": D_mean}]
+    if names == {"K", "alpha"}:  # Gaussian anomalous spreading, MSD 2 K t^alpha with alpha in (0, 2)
+        alpha, K = 0.5, float(mp[-1] / (2.0 * math.sqrt(tp[-1])))
+        if tp.size >= 3:
+            pl = fit_power_law(tp, mp, t_min=tp[0], t_max=tp[-1])
+            alpha = min(max(pl.exponent, 0.05), 1.95)
+            K = pl.prefactor / 2.0
+        return [{"alpha": alpha, "K": K}, {"alpha": 1.0, "K": D_mean}]
     if names == {"D", "k", "beta"}:
         D0 = float(mp[0] / (2.0 * tp[0]))
         if tp.size >= 2:

@@ -13,6 +13,7 @@ for intervals); the covariance is carried back by the chain rule.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy.linalg import cho_factor, solve_triangular
@@ -27,9 +28,10 @@ SCALES = ("linear", "log")
 class _Whitener:
     """Applies :math:`L^{-1}` for the error model; ``logdet`` is :math:`\\log\\det\\Sigma`."""
 
-    def __init__(self, sigma, y, scale):
+    def __init__(self, sigma, y, scale, labels=None):
         n = y.size
         self.known = sigma is not None
+        self.std = None  # the marginal standard errors in the fitted scale, for z-scores
         if sigma is None:
             self.apply = lambda r: r
             self.logdet = 0.0
@@ -41,9 +43,13 @@ class _Whitener:
             cov = s / np.outer(y, y) if scale == "log" else s
             try:
                 low, _ = cho_factor(cov, lower=True)
+                # a pivot this small is a direction without variance that rounding let through
+                if float(np.min(np.diag(low))) ** 2 < SINGULAR_BELOW * float(np.max(np.diag(cov))):
+                    raise np.linalg.LinAlgError
             except np.linalg.LinAlgError:
-                raise ValueError("sigma, given as a covariance matrix, must be symmetric positive definite") from None
+                low = _regularised_factor(cov, labels)
             low = np.tril(low)
+            self.std = np.sqrt(np.diag(cov))
             self.apply = lambda r: solve_triangular(low, r, lower=True)
             self.logdet = 2.0 * float(np.log(np.diag(low)).sum())
             return
@@ -56,13 +62,62 @@ class _Whitener:
             raise ValueError(f"sigma must be > 0, got {float(s[s <= 0][0])!r}")
         if scale == "log":
             s = s / np.abs(y).ravel()
+        self.std = s
         inv = 1.0 / s
         self.apply = lambda r: r * inv
         self.logdet = 2.0 * float(np.log(s).sum())
 
 
-def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, starts, max_nfev=None) -> FitResult:
-    """Fit ``forward(theta: dict) -> array like y`` to ``y`` from each of ``starts`` (dicts); keep the best."""
+#: eigenvalues of a covariance below this fraction of the largest are raised to it (with a warning)
+SINGULAR_BELOW = 1e-12
+
+
+def _regularised_factor(cov, labels):
+    """A Cholesky factor of ``cov`` after raising its eigenvalues below ``SINGULAR_BELOW`` times the
+    largest to that level, with a warning naming the data points of the lost directions; a matrix
+    that is not symmetric, or clearly indefinite, is refused."""
+    n = cov.shape[0]
+    if not np.allclose(cov, cov.T, rtol=1e-10, atol=0.0):
+        raise ValueError("sigma, given as a covariance matrix, must be symmetric positive definite (it is not symmetric)")
+    lam, vec = np.linalg.eigh(0.5 * (cov + cov.T))
+    top = float(lam[-1])
+    if not top > 0.0:
+        raise ValueError("sigma, given as a covariance matrix, must be symmetric positive definite (it is zero or "
+                         "negative definite)")
+    if lam[0] < -1e-8 * top:
+        raise ValueError(f"sigma, given as a covariance matrix, must be symmetric positive definite (smallest "
+                         f"eigenvalue {lam[0]:.3g}, largest {top:.3g})")
+    floor = SINGULAR_BELOW * top
+    weak = lam < floor
+    involved = np.any(np.abs(vec[:, weak]) > 0.3 / math.sqrt(max(int(weak.sum()), 1)), axis=1)
+    names = [labels[i] if labels is not None else f"point {i}" for i in np.flatnonzero(involved)]
+    shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+    warnings.warn(f"sigma is singular ({int(weak.sum())} of {n} directions carry no variance) at {shown}: "
+                  f"regularised by raising its eigenvalues below {SINGULAR_BELOW:g} x the largest to that level; "
+                  "the fit's chi2 and p-value then treat those directions as known to that precision",
+                  RuntimeWarning, stacklevel=4)
+    fixed = (vec * np.maximum(lam, floor)) @ vec.T
+    return np.linalg.cholesky(0.5 * (fixed + fixed.T))
+
+
+def p_value_chi2(chi2: float, dof: int) -> float:
+    r""":math:`P(\chi^2_{dof} \ge \chi^2)`: the chance of a fit this poor if the model is true and the
+    covariance is known (NaN without degrees of freedom)."""
+    from scipy.stats import chi2 as chi2_law
+
+    if dof <= 0 or not math.isfinite(chi2):
+        return math.nan if dof <= 0 else 0.0
+    return float(chi2_law.sf(chi2, dof))
+
+
+def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, starts, max_nfev=None,
+                      labels=None) -> FitResult:
+    r"""Fit ``forward(theta: dict) -> array like y`` to ``y`` from each of ``starts`` (dicts); keep the best.
+
+    With ``sigma`` the fit's :math:`\chi^2` is tested against :math:`\chi^2_{n-p}` (``p_method``
+    ``"chi2"``, the covariance taken as known); without it the noise level is estimated from the
+    residuals and nothing is left to test (``p_value`` NaN, ``p_method`` ``"none"``). ``labels``
+    name the data points (flattened order) in warnings and verdicts."""
     if scale not in SCALES:
         raise ValueError(f"scale must be one of {', '.join(map(repr, SCALES))}, got {scale!r}")
     shape = y.shape
@@ -70,7 +125,7 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
     if scale == "log" and np.any(yf <= 0):
         raise ValueError("scale='log' needs data > 0 (drop t = 0 points, or use scale='linear')")
     data = np.log(yf) if scale == "log" else yf
-    white = _Whitener(sigma, y, scale)
+    white = _Whitener(sigma, y, scale, labels)
     fixed = dict(fixed or {})
     unknown = sorted(set(fixed) - set(model.names))
     if unknown:
@@ -148,10 +203,20 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
     f.setflags(write=False)
     resid = y - f
     resid.setflags(write=False)
+    dof = int(n - k)
+    if white.known:
+        p_value, p_method = p_value_chi2(chi2, dof), "chi2"
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g = np.log(f.ravel()) if scale == "log" else f.ravel()
+            z = (data - g) / white.std
+        z.setflags(write=False)
+    else:
+        p_value, p_method, z = math.nan, "none", None
     return FitResult(
         model=model.name, kind=kind, params=frozen_mapping({nm: theta[nm] for nm in model.names}),
         stderr=frozen_mapping(stderr), cov=cov, free=free, fixed=tuple(fixed), fitted=f, residuals=resid,
         chi2=chi2, loglike=float(loglike), n_data=int(n), n_params=int(k), aic=aic, aicc=aicc, bic=bic,
         sigma_hat=sigma_hat, scale=scale, success=bool(best.success), message=str(best.message),
         nfev=int(best.nfev), kernel_class=model.cls, constants=frozen_mapping(dict(model.constants)),
+        dof=dof, p_value=p_value, p_method=p_method, z_scores=z, labels=None if labels is None else tuple(labels),
     )

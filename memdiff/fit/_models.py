@@ -15,7 +15,12 @@ from ..params import TumblerParameters
 
 #: the three models of the paper, by the names the fitting functions accept
 MODELS = ("fickian", "jeffreys", "fractional")
-_ALIASES = {"fractional": "power_law", "brownian": "fickian", "two_state": "jeffreys", "ctrw": "power_law"}
+#: the default candidates when MSD and alpha2 are fitted together: the paper's three and Gaussian
+#: anomalous spreading (MSD ∝ t^alpha with alpha2 = 0: scaled or fractional Brownian motion), which
+#: the MSD alone cannot tell from fractional diffusion
+CANDIDATES = MODELS + ("gaussian_anomalous",)
+_ALIASES = {"fractional": "power_law", "brownian": "fickian", "two_state": "jeffreys", "ctrw": "power_law",
+            "sbm": "gaussian_anomalous", "fbm": "gaussian_anomalous"}
 
 
 @dataclass(frozen=True)

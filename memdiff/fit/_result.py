@@ -49,6 +49,24 @@ class FitResult:
         ``"linear"`` or ``"log"``: where residuals were measured.
     success : bool, message : str, nfev : int
         From ``scipy.optimize.least_squares`` (best of the starts).
+    dof : int
+        Degrees of freedom of the residuals, ``n_data - n_params``.
+    p_value : float
+        The chance of a fit at least this poor if the model were true: the adequacy test.
+        NaN when ``sigma`` was not given (the noise level was estimated from these residuals,
+        so they cannot also test the model).
+    p_method : str
+        How ``p_value`` was computed: ``"chi2"`` (:math:`\chi^2_{dof}`, ``sigma`` taken as
+        known), ``"hotelling"`` (the covariance was estimated from the same n grains:
+        Hotelling's :math:`T^2`, :math:`\frac{n-d}{d(n-1)}\chi^2 \sim F(d, n-d)`),
+        ``"bootstrap"`` (too few grains for a covariance: a bootstrap over grains recentred to
+        the fit, see :func:`~memdiff.fit.fit_moments`) or ``"none"``.
+    z_scores : ndarray or None
+        Residuals over their marginal standard errors, flattened (in the fitted scale).
+    labels : tuple of str or None
+        What each data point is (e.g. ``"alpha2 at t = 0.5"``), in the order of ``z_scores``.
+    observer : str or None
+        Whose moments were fitted (:func:`~memdiff.fit.fit_moments`).
     """
 
     model: str
@@ -75,6 +93,26 @@ class FitResult:
     kernel_class: type | None = None
     #: the model's parameters that were not fitted because they are not numbers (a bed law)
     constants: Mapping = dataclasses.field(default_factory=dict)
+    dof: int = 0
+    p_value: float = math.nan
+    p_method: str = "none"
+    z_scores: np.ndarray | None = None
+    labels: tuple[str, ...] | None = None
+    observer: str | None = None
+
+    @property
+    def tested(self) -> bool:
+        """Whether the fit was tested for adequacy (a finite ``p_value``)."""
+        return math.isfinite(self.p_value)
+
+    def worst(self) -> tuple[str, float]:
+        """The data point the fit misses most, and by how many marginal standard errors (signed:
+        data above the model is positive)."""
+        if self.z_scores is None or self.z_scores.size == 0:
+            raise ValueError("worst: the fit has no standard errors (sigma was not given)")
+        i = int(np.nanargmax(np.abs(self.z_scores)))
+        label = self.labels[i] if self.labels is not None else f"point {i}"
+        return label, float(self.z_scores[i])
 
     def kernel(self) -> MemoryKernel:
         """The fitted kernel, e.g. ``Jeffreys(D=..., k=..., beta=...)``."""
@@ -105,10 +143,20 @@ class FitResult:
     def __str__(self) -> str:
         rows = [f"{self.model} ({self.kind}, {self.n_data} points, {self.scale} scale): "
                 f"AIC {self.aic:.2f}, BIC {self.bic:.2f}"]
+        if self.tested:
+            rows.append(f"  chi2 = {self.chi2:.4g} on {self.dof} dof, p = {format_p(self.p_value)} ({self.p_method})")
         for n, v in self.params.items():
             tag = "  (fixed)" if n in self.fixed else f" ± {self.stderr[n]:.3g}"
             rows.append(f"  {n:>8} = {v:.6g}{tag}")
         return "\n".join(rows)
+
+
+def format_p(p: float) -> str:
+    if not math.isfinite(p):
+        return "n/a"
+    if p < 1e-300:
+        return "<1e-300"
+    return f"{p:.2g}" if p < 0.01 else f"{p:.3f}"
 
 
 def information(loglike: float, k: int, n: int) -> tuple[float, float, float]:
@@ -120,7 +168,7 @@ def information(loglike: float, k: int, n: int) -> tuple[float, float, float]:
 
 @dataclass(frozen=True)
 class Comparison:
-    """Fits ranked by an information criterion, best first.
+    """Fits ranked by an information criterion, best first, each tested for adequacy.
 
     Attributes
     ----------
@@ -132,21 +180,60 @@ class Comparison:
         Criterion minus the best one's (0 for the best).
     weights : ndarray
         :math:`e^{-\\Delta/2}/\\sum e^{-\\Delta/2}`: Akaike (or Schwarz) weights, the relative
-        support for each model within the set.
+        support for each model *within the set*: they sum to 1 even when no model fits.
+    alpha : float
+        Level of the adequacy test: a model is adequate when its ``p_value >= alpha``.
     """
 
     results: tuple[FitResult, ...]
     criterion: str
     delta: np.ndarray
     weights: np.ndarray
+    alpha: float = 0.01
 
     @property
     def best(self) -> FitResult:
+        """The best fit by the criterion (adequate or not: see :attr:`verdict`)."""
         return self.results[0]
 
     @property
     def ranking(self) -> tuple[str, ...]:
         return tuple(r.model for r in self.results)
+
+    @property
+    def adequate(self) -> tuple[str, ...]:
+        """The models whose fit passes the adequacy test (``p_value >= alpha``), in ranking order."""
+        return tuple(r.model for r in self.results if r.tested and r.p_value >= self.alpha)
+
+    @property
+    def verdict(self) -> str:
+        """One plain sentence: the best adequate model with its weight, or that no candidate is
+        adequate, with the best one's p-value and the observable it misses by how many σ."""
+        crit = self.criterion.upper()
+        if not any(r.tested for r in self.results):
+            return (f"Adequacy not tested (no sigma: the noise level was estimated from the residuals); "
+                    f"best by {crit}: {self.best.model} (weight {self.weights[0]:.3f}).")
+        ok = self.adequate
+        if ok:
+            i = self.ranking.index(ok[0])
+            r = self.results[i]
+            text = (f"{r.model} is adequate (p = {format_p(r.p_value)}, {r.p_method}) with {crit} weight "
+                    f"{self.weights[i]:.3f}")
+            if i > 0:
+                text += f"; the {crit}-best {self.best.model} is not adequate (p = {format_p(self.best.p_value)})"
+            if len(ok) > 1:
+                text += "; also adequate: " + ", ".join(ok[1:])
+            if r.kind == "msd" and _gaussian_twin(r.model):
+                text += ("; from the MSD alone fractional and Gaussian anomalous spreading (MSD ∝ t^α, α₂ = 0) "
+                         "cannot be told apart: fit the moments (fit_moments) to see α₂")
+            return text + "."
+        r = self.best
+        if r.tested:
+            label, z = r.worst()
+            return (f"No candidate model is adequate: the best by {crit}, {r.model} (p = {format_p(r.p_value)}, "
+                    f"{r.p_method}), misses {label} by {abs(z):.1f}σ ({'data above' if z > 0 else 'data below'} "
+                    "the model).")
+        return f"No tested candidate model is adequate; the best by {crit}, {r.model}, was not tested."
 
     def __getitem__(self, model: str) -> FitResult:
         for r in self.results:
@@ -155,11 +242,22 @@ class Comparison:
         raise KeyError(model)
 
     def __str__(self) -> str:
-        head = f"{'model':>12} {self.criterion.upper():>12} {'Δ':>9} {'weight':>8}"
+        head = (f"{'model':>18} {self.criterion.upper():>12} {'Δ':>9} {'weight':>8} {'chi2':>10} {'dof':>5} "
+                f"{'p':>9}  adequate")
         lines = [head]
         for r, d, w in zip(self.results, self.delta, self.weights):
-            lines.append(f"{r.model:>12} {r.criterion(self.criterion):12.3f} {d:9.3f} {w:8.3f}")
+            mark = "n/a" if not r.tested else ("yes" if r.p_value >= self.alpha else "no")
+            chi2 = f"{r.chi2:10.4g}" if r.tested else f"{'':>10}"
+            lines.append(f"{r.model:>18} {r.criterion(self.criterion):12.3f} {d:9.3f} {w:8.3f} {chi2} {r.dof:5d} "
+                         f"{format_p(r.p_value):>9}  {mark}")
+        lines.append(f"(adequate: p >= {self.alpha:g})")
+        lines.append(self.verdict)
         return "\n".join(lines)
+
+
+def _gaussian_twin(model: str) -> bool:
+    """Models whose MSD is a pure power law: fractional and Gaussian anomalous spreading."""
+    return model in ("fractional", "power_law", "ctrw", "gaussian_anomalous", "sbm", "fbm")
 
 
 def frozen_mapping(d: dict) -> Mapping[str, float]:
