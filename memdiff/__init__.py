@@ -35,7 +35,7 @@ _NAMES = {
     "solve_two_species": "two_species",
     "sweep": "sweep",
 }
-_SUBPACKAGES = ("analysis", "exact", "fit", "kernels", "particles", "quadrature", "schemes")
+_SUBPACKAGES = ("analysis", "exact", "fit", "kernels", "particles", "quadrature", "schemes", "tracks")
 
 __all__ = [
     "Grid",
@@ -60,6 +60,7 @@ __all__ = [
     "solve",
     "solve_two_species",
     "sweep",
+    "tracks",
 ]
 
 

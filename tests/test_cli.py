@@ -158,6 +158,12 @@ def test_plug_in_kernel_listed_and_solved(tmp_path):
         ("solve", "--kernel", "fickian", "--param", "D=-1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10", "--out", "x.nc"),
         ("info", "does-not-exist.nc"),
         ("msd", "does-not-exist.nc", "--fit", "1"),
+        ("fit", "does-not-exist.csv"),
+        ("fit", "does-not-exist.csv", "--observer", "bed"),
+        ("fit", "does-not-exist.csv", "--models", "fickian,nope"),
+        ("fit", "does-not-exist.csv", "--columns", "grain,t"),
+        ("fit", "does-not-exist.csv", "--alpha", "-1e-3"),
+        ("fit", "."),
         ("bogus",),
     ],
 )
@@ -453,6 +459,8 @@ def test_every_error_line_is_balanced(tmp_path):
         ("params", "--delta0", "1"), ("params", "--R", "-1e-3"), ("solve", "--param", "D"), ("solve", "--checkpoint-every", "x"),
         (*SOLVE, "--param", "D=-1"), (*SOLVE[:-2], "--out", "notes.txt/x.nc"), (*SOLVE, "--scheme", "gl"),
         (*SOLVE, "--scheme", "l1"), (*SOLVE, "--grading", "2"), (*SOLVE, "--tol", "1e-8"), ("bogus",),
+        ("fit", "notes.txt"), ("fit", "notes.txt", "--columns", "line one,x,y"), ("fit", "."), ("fit", "x.csv", "--models", "x"),
+        ("fit", "x.csv", "--units", "m"), ("fit", "x.csv", "--seed", "-2"),
     ]
     for args in battery:
         r = run_here(*args, cwd=tmp_path)
@@ -491,7 +499,8 @@ print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)))
 """
 
 
-@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["params"], ["kernels"], ["solve", "--help"]])
+@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["params"], ["kernels"], ["solve", "--help"],
+                                  ["fit", "--help"]])
 def test_light_commands_do_not_import_numba_scipy_xarray_matplotlib(argv):
     """Start-up: these answer without the numerical stack (2.3-3.4 s before; imports asserted, not seconds)."""
     r = subprocess.run([sys.executable, "-c", _IMPORTS.format(heavy=HEAVY), *argv], capture_output=True, text=True)
