@@ -41,14 +41,21 @@ class _Whitener:
             raise ValueError("sigma must be finite")
         if y.ndim == 1 and s.ndim == 2 and s.shape == (n, n) and n > 1:
             cov = s / np.outer(y, y) if scale == "log" else s
+            # decided on the correlation matrix: the blocks of a joint covariance carry different units
+            # (an MSD in m^2 beside a dimensionless alpha2), which must not make either look singular
+            d = np.sqrt(np.abs(np.diag(cov)))
+            if not np.all(d > 0):
+                raise ValueError(f"sigma, given as a covariance matrix, has a zero variance at "
+                                 f"{_names(labels, np.flatnonzero(~(d > 0)))}: that point cannot be weighted")
+            corr = cov / np.outer(d, d)
             try:
-                low, _ = cho_factor(cov, lower=True)
+                low, _ = cho_factor(corr, lower=True)
                 # a pivot this small is a direction without variance that rounding let through
-                if float(np.min(np.diag(low))) ** 2 < SINGULAR_BELOW * float(np.max(np.diag(cov))):
+                if float(np.min(np.diag(low))) ** 2 < SINGULAR_BELOW:
                     raise np.linalg.LinAlgError
             except np.linalg.LinAlgError:
-                low = _regularised_factor(cov, labels)
-            low = np.tril(low)
+                low = _regularised_factor(corr, labels)
+            low = np.tril(low) * d[:, None]
             self.std = np.sqrt(np.diag(cov))
             self.apply = lambda r: solve_triangular(low, r, lower=True)
             self.logdet = 2.0 * float(np.log(np.diag(low)).sum())
@@ -90,14 +97,19 @@ def _regularised_factor(cov, labels):
     floor = SINGULAR_BELOW * top
     weak = lam < floor
     involved = np.any(np.abs(vec[:, weak]) > 0.3 / math.sqrt(max(int(weak.sum()), 1)), axis=1)
-    names = [labels[i] if labels is not None else f"point {i}" for i in np.flatnonzero(involved)]
-    shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
+    shown = _names(labels, np.flatnonzero(involved))
     warnings.warn(f"sigma is singular ({int(weak.sum())} of {n} directions carry no variance) at {shown}: "
-                  f"regularised by raising its eigenvalues below {SINGULAR_BELOW:g} x the largest to that level; "
+                  f"regularised by raising the eigenvalues of its correlation matrix below {SINGULAR_BELOW:g} x the "
+                  "largest to that level; "
                   "the fit's chi2 and p-value then treat those directions as known to that precision",
                   RuntimeWarning, stacklevel=4)
     fixed = (vec * np.maximum(lam, floor)) @ vec.T
     return np.linalg.cholesky(0.5 * (fixed + fixed.T))
+
+
+def _names(labels, rows) -> str:
+    names = [labels[i] if labels is not None else f"point {i}" for i in rows]
+    return ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
 
 
 def p_value_chi2(chi2: float, dof: int) -> float:

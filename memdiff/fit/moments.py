@@ -1,29 +1,45 @@
 r"""Fitting the MSD and the non-Gaussian parameter of tracked grains together, and testing the fit.
 
 The observables are :math:`y = (\mathrm{MSD}(t_1), \dots, \mathrm{MSD}(t_n), \alpha_2(t_1), \dots,
-\alpha_2(t_n))` with their joint covariance Σ across times (the same grains are seen at every
-time; :func:`memdiff.analysis.displacement_moments` with ``covariance=True``). A model predicts
-both from its kernel (:func:`memdiff.analysis.kernel_moments`, for the chosen observer), and the
-fit minimises the generalised least-squares :math:`\chi^2 = r^T\Sigma^{-1}r`, :math:`r = y - f(\theta)`.
+\alpha_2(t_n))`, estimated from the same grains at every time, with their joint covariance Σ
+(:func:`memdiff.analysis.displacement_moments` with ``covariance=True``). A model predicts both
+from its kernel (:func:`memdiff.analysis.kernel_moments`, for the chosen observer).
 
 The MSD alone cannot tell a Gaussian process with MSD ∝ t^α (fractional or scaled Brownian
 motion, α₂ = 0) from fractional diffusion (α₂ = 2Γ(1+α)²/Γ(1+2α) − 1 > 0); α₂ can, and the fit's
 p-value says whether any candidate describes the data at all.
 
-Adequacy (``FitResult.p_value``):
+**Weighting.** ``"full"`` is generalised least squares, :math:`\chi^2 = r^T\Sigma^{-1}r`,
+:math:`r = y - f(\theta)`. ``"diagonal"`` (the default) weights each observable by its own
+standard error, :math:`\chi^2 = \sum_i r_i^2/\sigma_i^2`, and takes the correlations into account
+through the bootstrap instead. Why the default is not GLS: the α₂ block of Σ involves
+:math:`\langle d^8\rangle` and is estimated with a relative error of ~40 % from 1000 Gaussian
+grains (more for heavy-tailed ones: ~150 % for a CTRW with α = 1/2), and inverting a 20 × 20 matrix
+that noisy inflates :math:`\chi^2` (by 23 % on Brownian grains) and makes its null law heavy-tailed:
+measured over replicates (docs/model-adequacy.md), GLS is either miscalibrated (Hotelling) or, with
+a bootstrap, loses its power; the diagonal weighting with the bootstrap is both calibrated and
+powerful.
 
-- ``"hotelling"`` (default with enough grains): Σ is estimated from the same n grains, so the
-  minimum :math:`\chi^2` is Hotelling's :math:`T^2`, :math:`\frac{n-d}{d(n-1)}T^2 \sim F(d, n-d)`
-  with d = m − p the residual degrees of freedom (→ :math:`\chi^2_d` as n → ∞);
-- ``"chi2"``: Σ taken as known;
-- ``"bootstrap"`` (automatic when n < ``BOOTSTRAP_BELOW`` × m, i.e. too few grains for Σ; always
-  when Σ is singular): the fit weights each observable by its own standard error (Σ's diagonal),
-  and the null distribution of its :math:`\chi^2` comes from resampling the grains, each
-  resample recentred on the fitted model, :math:`y^* - y + f(\hat\theta)`, and refitted with the
-  same weights (a
-  bootstrap over grains: it keeps the data's own correlations across times and needs no
-  simulator of the model); p = (1 + #{T* ≥ T})/(B + 1), and the parameters' covariance is that
-  of the refitted θ*.
+**Adequacy** (``FitResult.p_value``, ``p_method``):
+
+- ``"bootstrap"`` (the default whenever the grains are at hand): the null law of the fit's
+  :math:`\chi^2` from resampling the grains. Each resample's deviation from the data,
+  :math:`\delta^* = y^* - y`, stands for the data's deviation from the truth; it is whitened by the
+  resample's own standard errors (``"diagonal"``) or covariance (``"full"``) -- the studentised
+  bootstrap, which puts the noise of the estimated errors into the null law -- and the refit is
+  linearised at the fit (:math:`\chi^{2*} = |e|^2 - |Q^Te|^2`, e the whitened δ*, Q spanning the
+  whitened Jacobian). :math:`p = (1 + \#\{\chi^{2*} \ge \chi^2\})/(B + 1)`. It needs no simulator
+  of the model and keeps the data's own correlations across times. With ``"diagonal"`` the
+  parameters' covariance is that of the linearised refits too (the weights ignore the
+  correlations, so the fit's own would be too small).
+- ``"hotelling"`` (``"full"`` only): Σ estimated from the same n grains makes the minimum
+  :math:`\chi^2` Hotelling's :math:`T^2`, :math:`\frac{n-d}{d(n-1)}T^2 \sim F(d, n-d)`, d = m − p,
+  for Gaussian observables; accurate from ~10⁴ grains, anti-conservative below (the observables'
+  tails).
+- ``"chi2"`` (``"full"`` only): Σ taken as known, :math:`\chi^2_{d}`.
+
+With ``weighting="full"`` and fewer than ``BOOTSTRAP_BELOW`` grains per observable, or a singular Σ,
+the fit falls back to the diagonal weighting, with a warning.
 """
 
 from __future__ import annotations
@@ -41,17 +57,19 @@ from ._engine import least_squares_fit
 from ._models import resolve, to_internal, to_natural
 from ._result import FitResult, frozen_mapping
 
-__all__ = ["BOOTSTRAP_BELOW", "OBSERVABLES", "P_METHODS", "fit_moments"]
+__all__ = ["BOOTSTRAP_BELOW", "OBSERVABLES", "P_METHODS", "WEIGHTINGS", "fit_moments"]
 
 OBSERVABLES = ("msd", "alpha2")
 P_METHODS = ("auto", "hotelling", "chi2", "bootstrap")
+WEIGHTINGS = ("diagonal", "full")
 OBSERVERS = ("mobile", "all")
 #: below this many grains per observable the estimated covariance is not trusted: bootstrap
 BOOTSTRAP_BELOW = 5
 
 
-def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES, p0=None, fixed=None,
-                p_method="auto", n_bootstrap=199, seed=None, max_nfev=None) -> FitResult:
+def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES, alpha2_times=None,
+                weighting="diagonal", p0=None, fixed=None, p_method="auto", n_bootstrap=999, seed=None,
+                max_nfev=None) -> FitResult:
     r"""Fit a model's MSD and non-Gaussian parameter to tracked grains' moments, and test it.
 
     Parameters
@@ -72,12 +90,17 @@ def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES
         ``("msd", "alpha2")`` (default), or one of them alone.
     p0, fixed, max_nfev
         As for :func:`fit_msd`.
-    p_method : {"auto", "hotelling", "chi2", "bootstrap"}
-        How the adequacy p-value is computed (module docstring); ``"auto"`` is ``"hotelling"``
-        with at least ``BOOTSTRAP_BELOW`` grains per observable and a regular covariance, else
-        ``"bootstrap"``.
+    alpha2_times : int or array_like, optional
+        Fit α₂ at only some times: a count (spread evenly over the rows, first and last
+        included) or times of ``t``. Default: all.
+    weighting : {"diagonal", "full"}
+        Each observable weighted by its own standard error (default), or generalised least
+        squares with the joint covariance (module docstring: why the default is not GLS).
+    p_method : {"auto", "bootstrap", "hotelling", "chi2"}
+        How the adequacy p-value is computed (module docstring); ``"auto"`` is ``"bootstrap"``
+        when the moments carry their displacements, else ``"hotelling"`` (``weighting="full"``).
     n_bootstrap : int
-        Resamples of the bootstrap (default 199).
+        Resamples of the bootstrap (default 999: p-values resolve 0.001).
     seed : int or numpy.random.Generator, optional
         For the bootstrap's resampling.
 
@@ -93,9 +116,9 @@ def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES
     >>> t = np.geomspace(0.1, 10.0, 8)
     >>> grains = memdiff.particles.fbm(2000, alpha=0.5, K=1.0, t=t, L=math.inf, seed=1)
     >>> m = grains.moments(covariance=True)
-    >>> fit_moments(t, m, model="fractional").p_value < 1e-6     # fractional predicts alpha2 = 0.57
+    >>> fit_moments(t, m, model="fractional", seed=1).p_value < 0.01   # fractional predicts alpha2 = 0.57
     True
-    >>> fit_moments(t, m, model="gaussian_anomalous").p_value > 0.01
+    >>> fit_moments(t, m, model="gaussian_anomalous", seed=1).p_value > 0.01
     True
     """
     from ..analysis import DisplacementMoments, kernel_moments
@@ -118,13 +141,15 @@ def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES
         raise ValueError(f"observables must be distinct names from {OBSERVABLES}, got {observables!r}")
     if p_method not in P_METHODS:
         raise ValueError(f"p_method must be one of {', '.join(map(repr, P_METHODS))}, got {p_method!r}")
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"weighting must be one of {', '.join(map(repr, WEIGHTINGS))}, got {weighting!r}")
     n_bootstrap = _validate.positive_int("n_bootstrap", n_bootstrap)
     if max_nfev is not None:
         max_nfev = _validate.positive_int("max_nfev", max_nfev)
     mod = resolve(model, p0)
 
     n_t = t.size
-    blocks = {"msd": np.arange(n_t), "alpha2": np.arange(n_t, 2 * n_t)}
+    blocks = {"msd": np.arange(n_t), "alpha2": n_t + _alpha2_rows(t, alpha2_times)}
     sel = np.concatenate([blocks[o] for o in observables])
     everything = np.concatenate([moments.msd, moments.alpha2])
     y = everything[sel]
@@ -135,17 +160,27 @@ def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES
     labels = [_labels(t)[i] for i in sel]
     n_grains = moments.n_grains
     m = y.size
+    has_grains = moments.displacements is not None
     if p_method == "auto":
-        p_method = "bootstrap" if moments.displacements is not None else "hotelling"
-    if p_method == "bootstrap" and moments.displacements is None:
+        p_method = "bootstrap" if has_grains else "hotelling"
+    if p_method == "bootstrap" and not has_grains:
         raise ValueError("p_method='bootstrap' needs the displacements: compute the moments with covariance=True")
-    diagonal = p_method == "bootstrap" and not (n_grains >= BOOTSTRAP_BELOW * m and _regular(cov))
-    if diagonal:
+    if weighting == "diagonal" and p_method in ("hotelling", "chi2"):
+        raise ValueError(f"p_method={p_method!r} tests a generalised least-squares fit: use weighting='full' with it "
+                         "(the diagonal weighting's chi2 has no closed-form law; its p-value is the bootstrap's)")
+    diagonal = weighting == "diagonal"
+    if not diagonal and p_method == "bootstrap" and not (n_grains >= BOOTSTRAP_BELOW * m and _regular(cov)):
         why = (f"{n_grains} grains for {m} observables (fewer than {BOOTSTRAP_BELOW} per observable)"
                if n_grains < BOOTSTRAP_BELOW * m else "a singular covariance")
-        warnings.warn(f"fit_moments: {why}: the covariance of the moments cannot be trusted, so the fit weights "
-                      f"each observable by its own standard error (ignoring their correlations), and its p-value "
-                      f"and parameter errors come from a bootstrap over grains ({n_bootstrap} resamples)",
+        warnings.warn(f"fit_moments: {why}: the covariance of the moments cannot be inverted reliably, so the fit "
+                      "weights each observable by its own standard error (weighting='diagonal'), and its p-value and "
+                      f"parameter errors come from the bootstrap over grains ({n_bootstrap} resamples)",
+                      RuntimeWarning, stacklevel=2)
+        diagonal = True
+    elif diagonal and n_grains < m:
+        warnings.warn(f"fit_moments: {n_grains} grains for {m} observables: too few for their covariance; the fit "
+                      f"weights each observable by its own standard error and its p-value comes from a bootstrap over "
+                      f"so few grains, which is approximate (conservative at 100 grains: docs/model-adequacy.md)",
                       RuntimeWarning, stacklevel=2)
 
     def forward(theta):
@@ -170,8 +205,27 @@ def fit_moments(t, moments, *, model, observer="mobile", observables=OBSERVABLES
         p = float(f_law.sf(fit.chi2 * (n_grains - d) / (d * (n_grains - 1.0)), d, n_grains - d)) if d > 0 else math.nan
         return dataclasses.replace(fit, p_value=p, p_method="hotelling")
     if p_method == "bootstrap":
-        return _bootstrap(fit, mod, forward, moments, sel, y, sigma if diagonal else None, n_bootstrap, seed)
+        return _bootstrap(fit, mod, forward, moments, sel, y, diagonal, n_bootstrap, seed)
     return fit
+
+
+def _alpha2_rows(t, alpha2_times):
+    """Which times' alpha2 enter the fit: all, ``k`` of them spread evenly over the rows (first and
+    last included), or the given times (each one of ``t``)."""
+    n_t = t.size
+    if alpha2_times is None:
+        return np.arange(n_t)
+    if isinstance(alpha2_times, (int, np.integer)) and not isinstance(alpha2_times, bool):
+        k = int(alpha2_times)
+        if not 1 <= k <= n_t:
+            raise ValueError(f"alpha2_times must be a count in [1, {n_t}] or times of t, got {alpha2_times!r}")
+        return np.unique(np.round(np.linspace(0, n_t - 1, k)).astype(int)) if k > 1 else np.array([n_t - 1])
+    want = _validate.real_array("alpha2_times", alpha2_times, ndim=(0, 1)).ravel()
+    rows = np.searchsorted(t, want)
+    ok = (rows < n_t) & (t[np.minimum(rows, n_t - 1)] == want)
+    if not np.all(ok) or want.size == 0:
+        raise ValueError(f"alpha2_times must be times of t (or a count), got {want[~ok][:3].tolist() if want.size else []}")
+    return np.unique(rows)
 
 
 def _labels(t):
@@ -221,46 +275,48 @@ def _jacobian(mod, forward, fit):
 _RESAMPLES: dict = {}
 
 
-def _resamples(moments, sel, y, weights, n_bootstrap, seed):
-    """``(delta, whiten)`` of the resamples of the grains: ``delta[b] = y*_b - y`` and ``whiten[b]`` the
-    inverse Cholesky factor of resample b's own covariance (None with fixed ``weights``)."""
+def _resamples(moments, sel, y, full, n_bootstrap, seed):
+    """``(delta, scale, whiten)`` of the resamples of the grains: ``delta[b] = y*_b - y``, ``scale[b]`` the
+    resample's own standard errors of the observables, and with ``full`` ``whiten[b]`` the inverse
+    Cholesky factor of its own covariance (else None)."""
     from ..analysis import displacement_moments
 
     d = np.asarray(moments.displacements)
-    key = (id(d), d.shape, float(np.nansum(d[:, :: max(1, d.shape[1] // 97)])), tuple(sel), weights is None,
-           n_bootstrap, seed)
+    key = (id(d), d.shape, float(np.nansum(d[:, :: max(1, d.shape[1] // 97)])), tuple(sel), full, n_bootstrap, seed)
     if key in _RESAMPLES:
         return _RESAMPLES[key]
     n = d.shape[1]
     rng = np.random.default_rng(seed)
-    deltas, whiten = [], []
+    deltas, scales, whiten = [], [], []
     for _ in range(n_bootstrap):
         idx = rng.integers(0, n, n)
         try:
             with np.errstate(all="ignore"):
-                mb = displacement_moments(d[:, idx], covariance=weights is None)
+                mb = displacement_moments(d[:, idx], covariance=full)
         except ValueError:
             continue  # a resample with fewer than 2 grains seen at some time
         delta = np.concatenate([mb.msd, mb.alpha2])[sel] - y
-        if not np.all(np.isfinite(delta)):
+        scale = np.concatenate([mb.msd_stderr, mb.alpha2_stderr])[sel]
+        if not (np.all(np.isfinite(delta)) and np.all(scale > 0) and np.all(np.isfinite(scale))):
             continue
-        if weights is None:
+        if full:
             try:
                 low = np.linalg.cholesky(np.asarray(mb.cov)[np.ix_(sel, sel)])
             except np.linalg.LinAlgError:
                 continue
             whiten.append(solve_triangular(low, np.eye(low.shape[0]), lower=True))
         deltas.append(delta)
+        scales.append(scale)
     if len(deltas) < max(19, n_bootstrap // 2):
         raise ValueError(f"bootstrap: only {len(deltas)} of {n_bootstrap} resamples of the {n} grains gave finite "
-                         "moments and covariances; too few grains are seen at some time")
-    out = (np.asarray(deltas), np.asarray(whiten) if weights is None else None)
+                         "moments and standard errors; too few grains are seen at some time")
+    out = (np.asarray(deltas), np.asarray(scales), np.asarray(whiten) if full else None)
     _RESAMPLES.clear()
     _RESAMPLES[key] = out
     return out
 
 
-def _bootstrap(fit, mod, forward, moments, sel, y, weights, n_bootstrap, seed):
+def _bootstrap(fit, mod, forward, moments, sel, y, diagonal, n_bootstrap, seed):
     """The bootstrap over grains of the fit's chi2 (module docstring). Each resample's deviation
     from the data, delta = y* - y, stands for the data's deviation from the truth; the refit is
     linearised (chi2* = |e|^2 - |Q^T e|^2 with e the whitened delta and Q spanning the whitened
@@ -269,11 +325,11 @@ def _bootstrap(fit, mod, forward, moments, sel, y, weights, n_bootstrap, seed):
     involves <d^8>, is in the null distribution), else by the fixed ``weights``."""
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % 2**63)
-    deltas, whiten = _resamples(moments, sel, y, weights, n_bootstrap, seed)
+    deltas, scales, whiten = _resamples(moments, sel, y, not diagonal, n_bootstrap, seed)
     J, dtheta = _jacobian(mod, forward, fit)
-    if whiten is None:
-        e = deltas / weights
-        A = np.broadcast_to(J / weights[:, None], (deltas.shape[0],) + J.shape)
+    if diagonal:
+        e = deltas / scales
+        A = J[None, :, :] / scales[:, :, None]
     else:
         e = np.einsum("bij,bj->bi", whiten, deltas)
         A = np.einsum("bij,jk->bik", whiten, J)
@@ -281,10 +337,10 @@ def _bootstrap(fit, mod, forward, moments, sel, y, weights, n_bootstrap, seed):
     qe = np.einsum("bij,bi->bj", q, e)
     stats = np.einsum("bi,bi->b", e, e) - np.einsum("bj,bj->b", qe, qe)
     p = float((1 + np.count_nonzero(stats >= fit.chi2)) / (stats.size + 1))
-    if whiten is not None:
+    if not diagonal:
         return dataclasses.replace(fit, p_value=p, p_method="bootstrap")
     # the weights ignore the correlations: the parameters' covariance is that of the resampled fits
-    steps = np.linalg.solve(rr, qe[..., None])[..., 0]
+    steps = np.einsum("bij,bj->bi", np.linalg.pinv(rr), qe)
     cov_u = np.atleast_2d(np.cov(steps, rowvar=False))
     cov = cov_u * np.outer(dtheta, dtheta)
     cov.setflags(write=False)
