@@ -396,7 +396,8 @@ def _fit_report(tracks, moments, comparison, args, seed) -> dict:
         models[r.model] = {
             "params": dict(r.params), "stderr": dict(r.stderr),
             "units": {n: _parameter_unit(n, args.units) for n in r.params},
-            "chi2": r.chi2, "dof": r.dof, "p_value": r.p_value, "p_method": r.p_method, "bic": r.bic,
+            "chi2": r.chi2, "dof": r.dof, "p_value": r.p_value, "p_resolution": r.p_resolution,
+            "p_method": r.p_method, "bic": r.bic,
             "delta": float(delta), "weight": float(weight), "adequate": r.model in adequate,
             "converged": bool(r.success),
         }

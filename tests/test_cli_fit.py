@@ -130,7 +130,7 @@ def test_fbm_json_says_no_paper_model_is_adequate_as_the_library_does(files):
 
 def test_the_fits_warnings_are_one_line_each_on_stderr_and_json_stays_clean(tmp_path):
     t = T[::2]
-    grains = memdiff.particles.fbm(30, alpha=0.5, K=0.5, t=t, L=math.inf, seed=4)
+    grains = memdiff.particles.fbm(6, alpha=0.5, K=0.5, t=t, L=math.inf, seed=4)
     path = write_tracks(tmp_path / "few.csv", t, grains.x, grains.x0)
     r = run_here("fit", path, "--models", "fickian,fractional", "--observer", "all", "--seed", "5", "--json")
     assert r.returncode == 0
@@ -139,8 +139,8 @@ def test_the_fits_warnings_are_one_line_each_on_stderr_and_json_stays_clean(tmp_
     warned = r.stderr.splitlines()
     assert warned and all(line.startswith("memdiff fit: warning: ") for line in warned), r.stderr
     # both models' fits give this warning: it is printed once
-    few = [line for line in warned if "30 grains for 8 observables" in line]
-    assert len(few) == 1 and "bootstrap over grains" in few[0]
+    few = [line for line in warned if "6 grains for 8 observables" in line]
+    assert len(few) == 1 and "bootstrap over" in few[0]
     assert len(set(warned)) == len(warned)
 
 

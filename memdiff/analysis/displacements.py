@@ -68,6 +68,42 @@ class DisplacementMoments:
         return int(np.min(self.n))
 
 
+def _alpha2_and_variance(n, m2, m4, v22, v44, v24):
+    """α₂ from the means of d² and d⁴, the delta-method variance of its estimate from n grains (given the
+    per-grain variances and covariance of d² and d⁴), and the two partial derivatives."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        alpha2 = m4 / (3.0 * m2**2) - 1.0
+        g4 = 1.0 / (3.0 * m2**2)
+        g2 = -2.0 * m4 / (3.0 * m2**3)
+        a2_var = (g2 * g2 * v22 + 2.0 * g2 * g4 * v24 + g4 * g4 * v44) / n
+    return alpha2, a2_var, g2, g4
+
+
+def resampled_moments(d, counts):
+    r"""MSD and α₂ with their standard errors for many resamples of the grains at once.
+
+    ``d`` (n_t, n) are displacements (NaN: not seen), ``counts`` (B, n) how often each grain is
+    drawn in each resample (multinomial). Returns ``(msd, msd_stderr, alpha2, alpha2_stderr)``, each
+    (B, n_t), as :func:`displacement_moments` gives them for ``d[:, idx]`` -- from the power sums
+    :math:`\sum c\,d^{2k}`, k = 0..4, one matrix product for all resamples (the variance of d² is
+    comparable to its squared mean, so the sums lose no accuracy that matters here). A time with
+    fewer than 2 grains drawn gives NaN."""
+    seen = ~np.isnan(d)
+    d2 = np.where(seen, d * d, 0.0)
+    powers = np.concatenate([seen.astype(float), d2, d2**2, d2**3, d2**4], axis=0).T  # (n, 5 n_t)
+    sums = np.asarray(counts, dtype=float) @ powers
+    n_t = d.shape[0]
+    n, s2, s4, s6, s8 = (sums[:, i * n_t:(i + 1) * n_t] for i in range(5))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.where(n >= 2, n, np.nan)
+        m2, m4 = s2 / n, s4 / n
+        v22 = (s4 - n * m2 * m2) / (n - 1)
+        v44 = (s8 - n * m4 * m4) / (n - 1)
+        v24 = (s6 - n * m2 * m4) / (n - 1)
+        alpha2, a2_var, _, _ = _alpha2_and_variance(n, m2, m4, v22, v44, v24)
+        return m2, np.sqrt(np.maximum(v22, 0.0) / n), alpha2, np.sqrt(np.maximum(a2_var, 0.0))
+
+
 def displacement_moments(x, x0=0.0, *, covariance=False) -> DisplacementMoments:
     r"""MSD, fourth moment and non-Gaussian parameter of displacements ``x - x0``.
 
@@ -112,11 +148,7 @@ def displacement_moments(x, x0=0.0, *, covariance=False) -> DisplacementMoments:
     v22 = (dev2 * dev2).sum(axis=-1) / (n - 1)
     v44 = (dev4 * dev4).sum(axis=-1) / (n - 1)
     v24 = (dev2 * dev4).sum(axis=-1) / (n - 1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        alpha2 = m4 / (3.0 * m2**2) - 1.0
-        g4 = 1.0 / (3.0 * m2**2)
-        g2 = -2.0 * m4 / (3.0 * m2**3)
-        a2_var = (g2 * g2 * v22 + 2.0 * g2 * g4 * v24 + g4 * g4 * v44) / n
+    alpha2, a2_var, g2, g4 = _alpha2_and_variance(n, m2, m4, v22, v44, v24)
     msd_cov = joint = kept = None
     if covariance:
         if x.ndim == 1:

@@ -75,6 +75,9 @@ class _Whitener:
         self.logdet = 2.0 * float(np.log(s).sum())
 
 
+#: with more starts than this, each is screened by SCREEN_NFEV iterations and the best SCREEN_KEEP are refined
+SCREEN_ABOVE, SCREEN_NFEV, SCREEN_KEEP = 3, 8, 2
+
 #: eigenvalues of a covariance below this fraction of the largest are raised to it (with a warning)
 SINGULAR_BELOW = 1e-12
 
@@ -173,14 +176,22 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
         r = white.apply(diff)
         return np.where(np.isfinite(r), r, 1e150)
 
-    best = None
+    points = []
     for start in starts:
         start = {**start, **fixed}
         check_start(model, start)
         missing = [n for n in free if n not in start]
         if missing:
             raise ValueError(f"p0 must give a starting value for {missing} (model {model.name!r})")
-        u0 = np.array([to_internal(start[n], bounds[n]) for n in free])
+        points.append(np.array([to_internal(start[n], bounds[n]) for n in free]))
+    if len(points) > SCREEN_ABOVE:
+        # many starts (the basins of Jeffreys' surface): a few iterations from each, then the best
+        # two to convergence; a flat valley (non-identifiable data) no longer costs every start in full
+        screened = [least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=SCREEN_NFEV * (len(free) + 1))
+                    for u0 in points]
+        points = [r.x for r in sorted(screened, key=lambda r: r.cost)[:SCREEN_KEEP]]
+    best = None
+    for u0 in points:
         res = least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=max_nfev)
         if best is None or res.cost < best.cost:
             best = res

@@ -99,6 +99,16 @@ class FitResult:
     z_scores: np.ndarray | None = None
     labels: tuple[str, ...] | None = None
     observer: str | None = None
+    #: the smallest p-value the method can give (a bootstrap of B resamples: 1/(B + 1)); a p_value
+    #: equal to it means "at most this"
+    p_resolution: float = 0.0
+
+    @property
+    def p_text(self) -> str:
+        """``p_value`` for reading: ``"≤0.001"`` at a bootstrap's resolution, ``"n/a"`` if untested."""
+        if self.tested and self.p_resolution > 0 and self.p_value <= self.p_resolution:
+            return "≤" + format_p(self.p_resolution)
+        return format_p(self.p_value)
 
     @property
     def tested(self) -> bool:
@@ -144,11 +154,16 @@ class FitResult:
         rows = [f"{self.model} ({self.kind}, {self.n_data} points, {self.scale} scale): "
                 f"AIC {self.aic:.2f}, BIC {self.bic:.2f}"]
         if self.tested:
-            rows.append(f"  chi2 = {self.chi2:.4g} on {self.dof} dof, p = {format_p(self.p_value)} ({self.p_method})")
+            rows.append(f"  chi2 = {self.chi2:.4g} on {self.dof} dof, p {_eq(self.p_text)} ({self.p_method})")
         for n, v in self.params.items():
             tag = "  (fixed)" if n in self.fixed else f" ± {self.stderr[n]:.3g}"
             rows.append(f"  {n:>8} = {v:.6g}{tag}")
         return "\n".join(rows)
+
+
+def _eq(text: str) -> str:
+    """``"= 0.25"`` or ``"≤ 0.001"``."""
+    return f"≤ {text[1:]}" if text.startswith("≤") else f"= {text}"
 
 
 def format_p(p: float) -> str:
@@ -217,10 +232,10 @@ class Comparison:
         if ok:
             i = self.ranking.index(ok[0])
             r = self.results[i]
-            text = (f"{r.model} is adequate (p = {format_p(r.p_value)}, {r.p_method}) with {crit} weight "
+            text = (f"{r.model} is adequate (p {_eq(r.p_text)}, {r.p_method}) with {crit} weight "
                     f"{self.weights[i]:.3f}")
             if i > 0:
-                text += f"; the {crit}-best {self.best.model} is not adequate (p = {format_p(self.best.p_value)})"
+                text += f"; the {crit}-best {self.best.model} is not adequate (p {_eq(self.best.p_text)})"
             if len(ok) > 1:
                 text += "; also adequate: " + ", ".join(ok[1:])
             if r.kind == "msd" and _gaussian_twin(r.model):
@@ -230,7 +245,7 @@ class Comparison:
         r = self.best
         if r.tested:
             label, z = r.worst()
-            return (f"No candidate model is adequate: the best by {crit}, {r.model} (p = {format_p(r.p_value)}, "
+            return (f"No candidate model is adequate: the best by {crit}, {r.model} (p {_eq(r.p_text)}, "
                     f"{r.p_method}), misses {label} by {abs(z):.1f}σ ({'data above' if z > 0 else 'data below'} "
                     "the model).")
         return f"No tested candidate model is adequate; the best by {crit}, {r.model}, was not tested."
@@ -249,7 +264,7 @@ class Comparison:
             mark = "n/a" if not r.tested else ("yes" if r.p_value >= self.alpha else "no")
             chi2 = f"{r.chi2:10.4g}" if r.tested else f"{'':>10}"
             lines.append(f"{r.model:>18} {r.criterion(self.criterion):12.3f} {d:9.3f} {w:8.3f} {chi2} {r.dof:5d} "
-                         f"{format_p(r.p_value):>9}  {mark}")
+                         f"{r.p_text:>9}  {mark}")
         lines.append(f"(adequate: p >= {self.alpha:g})")
         lines.append(self.verdict)
         return "\n".join(lines)

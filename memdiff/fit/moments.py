@@ -280,6 +280,7 @@ def _resamples(moments, sel, y, full, n_bootstrap, seed):
     resample's own standard errors of the observables, and with ``full`` ``whiten[b]`` the inverse
     Cholesky factor of its own covariance (else None)."""
     from ..analysis import displacement_moments
+    from ..analysis.displacements import resampled_moments
 
     d = np.asarray(moments.displacements)
     key = (id(d), d.shape, float(np.nansum(d[:, :: max(1, d.shape[1] // 97)])), tuple(sel), full, n_bootstrap, seed)
@@ -288,23 +289,31 @@ def _resamples(moments, sel, y, full, n_bootstrap, seed):
     n = d.shape[1]
     rng = np.random.default_rng(seed)
     deltas, scales, whiten = [], [], []
-    for _ in range(n_bootstrap):
+    if not full:  # the moments of every resample at once, from power sums
+        for block in range(0, n_bootstrap, 256):
+            counts = rng.multinomial(n, np.full(n, 1.0 / n), size=min(256, n_bootstrap - block))
+            msd, msd_se, a2, a2_se = resampled_moments(d, counts)
+            delta = np.concatenate([msd, a2], axis=1)[:, sel] - y
+            scale = np.concatenate([msd_se, a2_se], axis=1)[:, sel]
+            good = np.all(np.isfinite(delta), axis=1) & np.all(np.isfinite(scale) & (scale > 0), axis=1)
+            deltas += list(delta[good])
+            scales += list(scale[good])
+    for _ in range(n_bootstrap if full else 0):
         idx = rng.integers(0, n, n)
         try:
             with np.errstate(all="ignore"):
-                mb = displacement_moments(d[:, idx], covariance=full)
+                mb = displacement_moments(d[:, idx], covariance=True)
         except ValueError:
             continue  # a resample with fewer than 2 grains seen at some time
         delta = np.concatenate([mb.msd, mb.alpha2])[sel] - y
         scale = np.concatenate([mb.msd_stderr, mb.alpha2_stderr])[sel]
         if not (np.all(np.isfinite(delta)) and np.all(scale > 0) and np.all(np.isfinite(scale))):
             continue
-        if full:
-            try:
-                low = np.linalg.cholesky(np.asarray(mb.cov)[np.ix_(sel, sel)])
-            except np.linalg.LinAlgError:
-                continue
-            whiten.append(solve_triangular(low, np.eye(low.shape[0]), lower=True))
+        try:
+            low = np.linalg.cholesky(np.asarray(mb.cov)[np.ix_(sel, sel)])
+        except np.linalg.LinAlgError:
+            continue
+        whiten.append(solve_triangular(low, np.eye(low.shape[0]), lower=True))
         deltas.append(delta)
         scales.append(scale)
     if len(deltas) < max(19, n_bootstrap // 2):
@@ -337,8 +346,9 @@ def _bootstrap(fit, mod, forward, moments, sel, y, diagonal, n_bootstrap, seed):
     qe = np.einsum("bij,bi->bj", q, e)
     stats = np.einsum("bi,bi->b", e, e) - np.einsum("bj,bj->b", qe, qe)
     p = float((1 + np.count_nonzero(stats >= fit.chi2)) / (stats.size + 1))
+    floor = 1.0 / (stats.size + 1)
     if not diagonal:
-        return dataclasses.replace(fit, p_value=p, p_method="bootstrap")
+        return dataclasses.replace(fit, p_value=p, p_method="bootstrap", p_resolution=floor)
     # the weights ignore the correlations: the parameters' covariance is that of the resampled fits
     steps = np.einsum("bij,bj->bi", np.linalg.pinv(rr), qe)
     cov_u = np.atleast_2d(np.cov(steps, rowvar=False))
@@ -346,4 +356,5 @@ def _bootstrap(fit, mod, forward, moments, sel, y, diagonal, n_bootstrap, seed):
     cov.setflags(write=False)
     stderr = dict(fit.stderr)
     stderr.update({nm: float(math.sqrt(max(cov[i, i], 0.0))) for i, nm in enumerate(fit.free)})
-    return dataclasses.replace(fit, p_value=p, p_method="bootstrap", cov=cov, stderr=frozen_mapping(stderr))
+    return dataclasses.replace(fit, p_value=p, p_method="bootstrap", cov=cov, stderr=frozen_mapping(stderr),
+                               p_resolution=floor)
