@@ -169,8 +169,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     truths = list(TRUTHS)
     if args.quick:
-        cases = {"main": (1000, 2.0, 4)}
-        truths = ["two_state_all", "fbm", "ctrw"]
+        cases = {"main": (1000, 2.0, 3)}
+        truths = ["two_state_all", "fbm"]
     else:
         cases = {"main": (1000, 2.0, args.replicates), "100 grains": (100, 2.0, args.side_replicates),
                  "10^4 grains": (10_000, 2.0, args.side_replicates), "one decade": (1000, 1.0, args.side_replicates),
@@ -199,6 +199,7 @@ def main(argv=None) -> int:
     print(f"wall {wall:.0f} s")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "model_adequacy.json").write_text(json.dumps(result, indent=1))
+    print(f"wrote {args.out / 'model_adequacy.json'}")
     if not args.quick:
         (ROOT / "experiments" / "results" / "model_adequacy.json").write_text(json.dumps(result, indent=1))
         (args.out / "tables.md").write_text("\n\n".join(text) + "\n")

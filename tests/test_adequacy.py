@@ -238,3 +238,23 @@ def test_candidates_are_the_paper_models_and_gaussian_anomalous():
     assert "fickian" in c.adequate
     for alias in ("sbm", "fbm"):
         assert fit_moments(T, m, model=alias, seed=0, n_bootstrap=99).kernel_class.name == "gaussian_anomalous"
+
+
+def test_profile_fits_can_use_gaussian_anomalous_and_need_the_initial_profile():
+    import memdiff
+    from memdiff.fit import fit_profiles
+
+    grid = memdiff.Grid(30, 1.0)
+
+    def c0(z):
+        return np.where(np.abs(z) < 0.15, 1.0 / 0.3, 0.0)
+
+    t = np.array([1.0, 2.0, 4.0])
+    sol = memdiff.solve(memdiff.kernels.GaussianAnomalous(K=0.02, alpha=0.6), grid, c0,
+                        time_grid=memdiff.TimeGrid.graded(4.0, 400, 2.0), save_at=t)
+    noisy = sol.c + 0.005 * np.random.default_rng(1).standard_normal(sol.c.shape)
+    r = fit_profiles(grid.z, sol.t, noisy, model="sbm", c0=c0, sigma=0.005)
+    assert abs(r.params["alpha"] - 0.6) < 4 * r.stderr["alpha"] and abs(r.params["K"] - 0.02) < 4 * r.stderr["K"]
+    assert r.p_method == "chi2" and r.p_value > 1e-3
+    with pytest.raises(ValueError, match="give c0"):
+        fit_profiles(grid.z, sol.t, noisy, model="gaussian_anomalous")

@@ -95,6 +95,12 @@ def _residence_block():
     assert np.all((exponents > 0.6) & (exponents < 0.72))  # "near gamma"
 
 
+def _verdict_block():
+    lines = _NS["stdout"].splitlines()
+    assert lines[0].startswith("No candidate model is adequate: the best by BIC, ")
+    assert lines[1].startswith("gaussian_anomalous is adequate (p = ")
+
+
 CLAIMS = {
     ("README.md", "print(p.beta, p.Da)"): _first_block,
     ("README.md", "apparent_exponent(p.jeffreys()"): _apparent_block,
@@ -102,6 +108,7 @@ CLAIMS = {
     ("README.md", "memdiff.sweep(spec"): _sweep_block,
     ("particles-and-fitting.md", "grains.moments(\"all\")"): _particles_block,
     ("residence-times.md", "TumblerBed.from_parameters"): _residence_block,
+    ("particles-and-fitting.md", "models=MODELS, seed=1).verdict"): _verdict_block,
 }
 _NS: dict = {}
 

@@ -68,6 +68,16 @@ def test_experiment_scripts_quick(script, tmp_path):
     assert any(tmp_path.iterdir())
 
 
+def test_model_adequacy_study_quick(tmp_path):
+    r = _run(ROOT / "experiments" / "model_adequacy.py", "--quick", "--jobs", "1", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "model_adequacy.json").read_text())["cases"]["main"]["summary"]
+    # fBm: recovered as Gaussian anomalous; without that candidate no model is adequate
+    assert res["fbm"]["recovered"] == 1.0 and res["fbm"]["none_when_removed"] == 1.0
+    assert res["two_state_all"]["recovered"] == 1.0
+    assert sum(res["fbm"]["verdicts"].values()) == res["fbm"]["replicates"] == 3
+
+
 def test_residence_time_study_quick(tmp_path):
     out = tmp_path / "residence.json"
     r = _run(ROOT / "experiments" / "residence_times.py", "--quick", "--out", str(out), "--figure-dir", str(tmp_path))

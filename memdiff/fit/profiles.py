@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import _validate
 from ..grid import Grid
+from ..kernels import MemoryKernel
 from ..solver import solve
 from ..timegrid import TimeGrid
 from ._common import starts_from_data
@@ -106,6 +107,10 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
         t0, data, obs = 0.0, c, t
     tau = obs - t0
     mod = resolve(model, p0)
+    if t0 > 0 and mod.cls.time_change is not MemoryKernel.time_change:
+        raise ValueError(f"model {mod.name!r}: its diffusivity depends on the time since the start (a time change), so "
+                         "the first profile cannot stand in for the initial one at t[0] > 0; give c0, the profile at "
+                         "time 0")
     if mod.p0 is not None and all(n in mod.p0 for n in mod.names):
         starts = [mod.p0]
     else:
@@ -114,7 +119,7 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
     def forward(theta):
         kern = mod.cls(**mod.constants, **theta)
         rl = kern.riemann_liouville
-        uniform = rl is None and kern.exponential_sum() is None  # the 'product' rule
+        uniform = rl is None and kern.exponential_sum() is None and kern.time_change is None  # 'product'
         grading = 1.0 if rl is None else min(max((2.0 - rl.alpha) / rl.alpha, 1.0), 3.0)
         tg, idx = _time_grid(tau, substeps, grading, uniform)
         scheme = "l1" if rl is not None else None
