@@ -86,14 +86,17 @@ class Fields:
             self.fail(name, rule, value)
         return value
 
-    def table(self, name: str, text) -> dict:
-        """A JSON object (``{"name": number, ...}``) given as a string."""
+    def table(self, name: str, text, *, max_chars: int | None = None) -> dict:
+        """A JSON object (``{"name": number, ...}``) given as a string, of at most ``max_chars``
+        characters if given (checked before parsing; nesting too deep for the parser is refused too)."""
         rule = 'a JSON object of names and finite numbers, e.g. {"D": 1.0}'
         if not isinstance(text, str):
             self.fail(name, rule, text)
+        if max_chars is not None and len(text) > max_chars:
+            raise self.error(name, f"{rule}, of at most {max_chars} characters", f"{quote(text)} ({len(text)} characters)")
         try:
             value = json.loads(text)
-        except (ValueError, RecursionError):
+        except (ValueError, RecursionError, MemoryError):
             self.fail(name, rule, text)
         return self.numbers(name, value, rule)
 

@@ -2,25 +2,55 @@
 
 The writing half of :mod:`memdiff.io`, apart so that :class:`~memdiff.Solution` can save itself
 without an import circle (``io`` reads files into Solutions; this module only reads a
-Solution's attributes).
+Solution's attributes). Each file records a SHA-256 :func:`digest` of its variables and of the
+attributes that describe the run, which :func:`memdiff.load` checks.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
 import json
 from pathlib import Path
+
+import numpy as np
 
 from . import _validate
 from ._files import atomic_write
 from ._version import __version__
 from .timegrid import TimeGrid
 
-__all__ = ["ENGINE", "FORMAT", "save", "to_xarray", "xarray_module"]
+__all__ = ["DIGEST", "ENGINE", "FORMAT", "digest", "save", "to_xarray", "xarray_module"]
 
 FORMAT = "memdiff-solution-1"
 #: the xarray engine that writes and reads memdiff files (NetCDF 3, no binary dependency)
 ENGINE = "scipy"
+#: the attribute holding the digest of a file's content (:func:`digest`)
+DIGEST = "data_sha256"
+#: the variables a digest covers, in its order
+DIGESTED_VARIABLES = ("c", "t", "z", "step_times")
+#: the attributes a digest covers, in its order: every one :func:`memdiff.load` reads (not the
+#: informative ``memdiff_version``, ``created`` and ``kernel_repr``)
+DIGESTED_ATTRIBUTES = ("memdiff_format", "kernel", "kernel_params", "scheme", "n_cells", "L", "dt", "n_steps",
+                       "wall_time", "grading", "time_grid_uniform", "tol")
+
+
+def digest(variables: dict, attrs: dict) -> str:
+    """The SHA-256 (hex) of a solution file's content, written as its ``data_sha256`` attribute.
+
+    It hashes ``b"memdiff-solution-digest-1\n"``, then for each of ``c``, ``t``, ``z`` and
+    ``step_times`` the line ``"<name> <shape>\n"`` and the values as big-endian float64 (the bytes
+    NetCDF 3 stores), then the UTF-8 JSON list ``[[name, value], ...]`` of
+    :data:`DIGESTED_ATTRIBUTES` (Python ints, floats and strings; ``null`` for an absent ``tol``).
+    ``attrs`` maps names to those values.
+    """
+    h = hashlib.sha256(b"memdiff-solution-digest-1\n")
+    for name in DIGESTED_VARIABLES:
+        arr = np.ascontiguousarray(variables[name], dtype=">f8")
+        h.update(f"{name} {arr.shape}\n".encode())
+        h.update(arr.tobytes())
+    h.update(json.dumps([[name, attrs.get(name)] for name in DIGESTED_ATTRIBUTES]).encode())
+    return h.hexdigest()
 
 
 def xarray_module():
@@ -68,6 +98,7 @@ def to_xarray(sol):
     )
     if sol.tol is not None:
         ds.attrs["tol"] = float(sol.tol)
+    ds.attrs[DIGEST] = digest({"c": sol.c, "t": sol.t, "z": sol.z, "step_times": tg.t}, ds.attrs)
     return ds
 
 

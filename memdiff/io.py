@@ -2,8 +2,9 @@
 
 The file holds the saved fields ``c(t, z)``, every step time of the run, and attributes
 that record the kernel (registry name and parameters), the scheme, the grid, the memdiff
-version and the creation time, so :func:`load` rebuilds an equal ``Solution`` (arrays
-bit-identical, kernel re-created from the registry). Files are written with xarray's
+version and the creation time, and a SHA-256 digest of the variables and of the attributes that
+describe the run (``data_sha256``), so :func:`load` rebuilds an equal ``Solution`` (arrays
+bit-identical, kernel re-created from the registry) or says what changed. Files are written with xarray's
 ``scipy`` engine (NetCDF 3, 64-bit offsets: no extra binary dependency) and atomically:
 a temporary file in the same folder is renamed over the target only once complete.
 """
@@ -15,12 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from ._filecheck import Fields, quote
-from ._netcdf import ENGINE, FORMAT, save, to_xarray, xarray_module
+from ._netcdf import DIGEST, DIGESTED_VARIABLES, ENGINE, FORMAT, digest, save, to_xarray, xarray_module
 from .solution import Solution
 from .timegrid import TimeGrid
 
 __all__ = ["to_xarray", "save", "load", "FORMAT", "xarray_module"]
 
+#: the longest attribute ``kernel_params`` (a handful of numbers as JSON) may be, checked before parsing
+MAX_PARAMS_CHARS = 10_000
 #: the first bytes of a NetCDF 3 file (classic, 64-bit offsets, 64-bit data) and of HDF5 (NetCDF 4)
 _NETCDF3 = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
 _HDF5 = b"\x89HDF\r\n\x1a\n"
@@ -53,7 +56,12 @@ def load(path) -> Solution:
     solution is built (kernel and scheme registered and compatible, the grid from ``n_cells``
     and ``L`` matching ``z`` and the width of ``c``, finite increasing step times with
     ``n_steps`` and ``dt`` agreeing, saved times among them, ``c`` finite of shape
-    ``(n_t, n_cells)``); a ``ValueError`` names the first field that is wrong.
+    ``(n_t, n_cells)``, every attribute present); a ``ValueError`` of one line names the first
+    field that is wrong, and a file that is no readable NetCDF (truncated, damaged) is named by
+    its path. Last, the ``data_sha256`` digest recorded with the data must be the digest of what
+    the file now holds (:func:`memdiff._netcdf.digest`): a datum one ulp off, or another valid
+    scheme or parameter, is refused as "changed after writing". Files written before memdiff
+    recorded a digest (no ``data_sha256`` attribute) load as before, with every other check.
     """
     path = Path(path)
     _check_signature(path)
@@ -64,7 +72,7 @@ def load(path) -> Solution:
             attrs = dict(ds.attrs)
             arrays = {name: (ds[name].dims, np.array(ds[name].values)) for name in _VARIABLES if name in ds.variables}
     except Exception as exc:  # a damaged header can fail anywhere in scipy's parser (IndexError, struct.error, ...)
-        reason = " ".join(str(exc).split()) or type(exc).__name__  # scipy's messages span lines
+        reason = (" ".join(str(exc).split()) or type(exc).__name__)[:200]  # scipy's messages span lines
         raise ValueError(f"{str(path)!r} is not a readable memdiff file (damaged NetCDF: {reason})") from None
     if not isinstance(attrs.get("memdiff_format"), str) or attrs["memdiff_format"] != FORMAT:
         raise ValueError(f"{str(path)!r} is not a memdiff solution file (no {FORMAT!r} format attribute)")
@@ -87,26 +95,34 @@ def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
             raise v.error(name, "present", "no such variable")
         if arrays[name][0] != dims:
             raise v.error(name, f"of dimensions {dims}", f"{arrays[name][0]}")
-    name = a.text("kernel", attrs.get("kernel"))
+
+    def attr(key):
+        if key not in attrs:
+            raise a.error(key, "present", "no such attribute")
+        return attrs[key]
+
+    name = a.text("kernel", attr("kernel"))
     try:
         kernels.get_class(name)
-    except ValueError as exc:
-        raise ValueError(f"{str(path)!r}: {exc} (is the package that provides its kernel installed?)") from None
-    params = a.table("kernel_params", attrs.get("kernel_params"))
+    except ValueError:
+        raise a.error("kernel", f"a registered kernel ({', '.join(kernels.available())})",
+                      f"{quote(name)} (is the package that provides it installed?)") from None
+    params_text = attr("kernel_params")
+    params = a.table("kernel_params", params_text, max_chars=MAX_PARAMS_CHARS)
     try:
         kernel = kernels.get(name, **params)
     except (TypeError, ValueError, ArithmeticError) as exc:
         raise a.error("kernel_params", f"parameters that kernel {name!r} accepts", f"{quote(params)} ({exc})") from None
-    scheme = a.text("scheme", attrs.get("scheme"), schemes.available())
+    scheme = a.text("scheme", attr("scheme"), schemes.available())
     if scheme not in schemes.available(kernel):
         a.fail("scheme", f"a scheme for kernel {name!r} ({', '.join(schemes.available(kernel))})", scheme)
-    grid = a.cells("n_cells", attrs.get("n_cells"), "L", attrs.get("L"), width=arrays["z"][1].size, width_name="z")
+    grid = a.cells("n_cells", attr("n_cells"), "L", attr("L"), width=arrays["z"][1].size, width_name="z")
     step_times = v.step_times("step_times", arrays["step_times"][1], max_steps=MAX_STEPS)
-    n_steps = a.integer("n_steps", attrs.get("n_steps"), 1)
+    n_steps = a.integer("n_steps", attr("n_steps"), 1)
     if n_steps != step_times.size - 1:
         a.fail("n_steps", f"len(step_times) - 1 = {step_times.size - 1}", attrs.get("n_steps"))
-    grading = a.real("grading", attrs.get("grading"), lo=1.0)
-    uniform = a.integer("time_grid_uniform", attrs.get("time_grid_uniform"), 0, 1)
+    grading = a.real("grading", attr("grading"), lo=1.0)
+    uniform = a.integer("time_grid_uniform", attr("time_grid_uniform"), 0, 1)
     try:
         time_grid = TimeGrid(step_times, grading=grading, equal_steps=bool(uniform))
     except ValueError as exc:
@@ -114,15 +130,15 @@ def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
     if scheme in ("gl", "product") and not time_grid.is_uniform:
         a.fail("time_grid_uniform", f"1 for scheme {scheme!r} (uniform-only)", uniform)
     largest = float(time_grid.steps.max())
-    dt = a.real("dt", attrs.get("dt"), lo=0.0, lo_open=True)
+    dt = a.real("dt", attr("dt"), lo=0.0, lo_open=True)
     if abs(dt - largest) > 1e-9 * largest:
         a.fail("dt", f"the largest step of step_times, {largest!r}", attrs.get("dt"))
-    wall_time = a.real("wall_time", attrs.get("wall_time"), lo=0.0)
+    wall_time = a.real("wall_time", attr("wall_time"), lo=0.0)
     tol = None
     if scheme == "soe" or ("tol" in attrs and "tol" in schemes.get(scheme).options):
         # soe always records its tolerance; a scheme with a tol option records it when it used one
         # (exponential with a sum fitted to a kernel without an exact one)
-        tol = a.real("tol", attrs.get("tol"), lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        tol = a.real("tol", attr("tol"), lo=0.0, hi=1.0, lo_open=True, hi_open=True)
     elif "tol" in attrs:
         a.fail("tol", f"absent for scheme {scheme!r} (it takes no tolerance)", attrs["tol"])
     z = v.array("z", arrays["z"][1], shape=(grid.n_cells,), rule=f"(n_cells,) = ({grid.n_cells},)")
@@ -138,5 +154,20 @@ def _solution(path: Path, attrs: dict, arrays: dict) -> Solution:
     if not np.all(np.isin(t, step_times)):
         v.fail("t", "saved times that are step times (of step_times)", t[~np.isin(t, step_times)][0])
     c = v.array("c", arrays["c"][1], shape=(t.size, grid.n_cells), rule=f"(len(t), n_cells) = ({t.size}, {grid.n_cells})")
+    if DIGEST in attrs:  # absent from files written before memdiff recorded one
+        run = {"memdiff_format": FORMAT, "kernel": name, "kernel_params": params_text, "scheme": scheme,
+               "n_cells": grid.n_cells, "L": float(attrs["L"]), "dt": dt, "n_steps": n_steps, "wall_time": wall_time,
+               "grading": grading, "time_grid_uniform": uniform, "tol": tol}
+        _check_digest(a, attrs[DIGEST], dict(zip(DIGESTED_VARIABLES, (c, t, z, step_times))), run)
     return Solution(t=t, z=z, c=c, kernel=kernel, scheme=scheme, dt=dt, n_steps=n_steps, wall_time=wall_time,
                     grid=grid, time_grid=time_grid, tol=tol)
+
+
+def _check_digest(a: Fields, recorded, variables: dict, run: dict) -> None:
+    """The digest the file records is that of the checked variables and attributes it holds now."""
+    if not isinstance(recorded, str) or len(recorded) != 64 or not set(recorded) <= set("0123456789abcdef"):
+        a.fail(DIGEST, "a SHA-256 digest (64 hexadecimal digits)", recorded)
+    now = digest(variables, run)
+    if now != recorded:
+        a.fail(DIGEST, "the SHA-256 of the variables and run attributes as written (the file changed after writing: "
+                       f"they now hash to {now[:16]}...)", recorded)

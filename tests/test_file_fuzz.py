@@ -5,9 +5,13 @@ history is empty) are mutated field by field: values (negative, huge, NaN, inf, 
 float32, bool, complex, str, bytes, object, big-endian), shapes (truncated, extended, flattened,
 transposed, empty, 0-d, headers that declare absurd sizes), missing, extra, renamed and swapped
 fields, config entries of every kind, and bytes (truncated files, flipped bytes, compressed members).
+Solution files also get the corruptions of issue 17 (n_cells against the columns, L, z and t off,
+nested and oversized JSON, one bit of a datum flipped where it is stored) and edits only their
+``data_sha256`` digest can tell (a value one ulp off, another valid scheme or parameter).
 Each is resumed or loaded in a child process, many per child: a case whose child dies by a signal or
 hangs is re-run alone so that it is named. A reader may accept a mutation that leaves a valid file
 (the result must then be finite); it must otherwise refuse it with one line naming the field.
+``memdiff info`` and ``memdiff msd`` run on every mutated solution file.
 """
 
 from __future__ import annotations
@@ -317,15 +321,63 @@ def _solution_cases(folder, name, rng):
     add("c on other dimensions", c=parts["c"], dims={**parts["dims"], "c": ("u", "v")})
     add("c one-dimensional", c=parts["c"][0], dims={**parts["dims"], "c": ("z",)})
     add("t and z swapped", t=parts["z"][: parts["t"].size], z=parts["t"][: parts["z"].size])
+    _issue_17_cases(add, parts, kern, scheme)
     add("valid copy")
     raw = base.read_bytes()
     header_dims = [(label, data) for dim in (b"t", b"z", b"step") for size in (0, 2**31 - 1, 2**30)
                    for label, data in [_dimension_patched(raw, dim, size)] if data is not None]
-    for label, data in _byte_mutations(raw, rng, n=6) + header_dims:
+    for label, data in _byte_mutations(raw, rng, n=6) + header_dims + _stored_bit_flips(raw, parts):
         path = folder / f"{name}-{len(cases)}.nc"
         path.write_bytes(data)
         cases.append({"file": f"{name}.nc", "label": label, "path": str(path), "op": "load"})
     return cases
+
+
+def _issue_17_cases(add, parts, kern, scheme):
+    """The corruptions issue 17 lists, and consistent edits that only the file's digest can tell."""
+    from memdiff import schemes
+
+    a, n = parts["attrs"], parts["z"].size
+    nested = "[" * 100_000 + "]" * 100_000
+    add("issue 17: n_cells half the columns", attrs={**a, "n_cells": np.int32(n // 2)})
+    add("issue 17: L doubled", attrs={**a, "L": 2.0 * a["L"]})
+    add("issue 17: z scaled by 1 + 1e-7", z=parts["z"] * (1 + 1e-7))
+    add("issue 17: t and c reversed", t=parts["t"][::-1].copy(), c=parts["c"][::-1].copy())
+    for key in ("kernel_params", "kernel", "scheme", "data_sha256"):
+        add(f"issue 17: {key} nested 1e5 deep", attrs={**a, key: nested})
+    add("issue 17: kernel_params of 1e6 characters", attrs={**a, "kernel_params": '{"D": 1.0, "x": "' + "a" * 10**6 + '"}'})
+    add("digest only: L one ulp", attrs={**a, "L": float(np.nextafter(a["L"], np.inf))})
+    add("digest only: z one ulp", z=np.nextafter(parts["z"], np.inf))
+    c = parts["c"].copy()
+    c.reshape(-1)[c.size // 2] = np.nextafter(c.reshape(-1)[c.size // 2], np.inf)
+    add("digest only: c one ulp", c=c)
+    add("digest only: wall_time changed", attrs={**a, "wall_time": a["wall_time"] + 1.0})
+    for other in schemes.available(kern):
+        if other != scheme:
+            add(f"digest only: scheme {other}", attrs={**a, "scheme": other})
+    add("digest only: kernel_params changed", attrs={**a, "kernel_params": json.dumps(
+        {k: v * (1 + 1e-3) if k not in ("alpha", "beta") else v for k, v in json.loads(a["kernel_params"]).items()})})
+    add("digest only: t and c thinned", t=parts["t"][::2].copy(), c=parts["c"][::2].copy())
+    add("digest zeros", attrs={**a, "data_sha256": "0" * 64})
+    add("digest upper case", attrs={**a, "data_sha256": a["data_sha256"].upper()})
+
+
+def _stored_bit_flips(raw: bytes, parts):
+    """The file cut to 100 bytes, and the lowest bit flipped of one value of each variable where the
+    file stores it (big-endian float64) and of the last digit of kernel_params (a changed parameter)."""
+    out = [("issue 17: truncated at byte 100", raw[:100])]
+    for var in ("c", "t", "z", "step_times"):
+        arr = np.asarray(parts[var])
+        at = raw.find(np.ascontiguousarray(arr, dtype=">f8").tobytes())
+        if at > 0:
+            j = at + 8 * int(np.flatnonzero(arr.reshape(-1))[-1]) + 7
+            out.append((f"issue 17: lowest bit of a stored {var} flipped", raw[:j] + bytes([raw[j] ^ 1]) + raw[j + 1:]))
+    text = parts["attrs"]["kernel_params"].encode()
+    at = raw.find(text)
+    if at > 0:
+        j = at + max(i for i, ch in enumerate(text) if chr(ch).isdigit())
+        out.append(("issue 17: a digit of kernel_params flipped", raw[:j] + bytes([raw[j] ^ 1]) + raw[j + 1:]))
+    return out
 
 
 # --- the child -------------------------------------------------------------------------------------
@@ -348,8 +400,24 @@ CHILD = textwrap.dedent("""
         good = sol.c.shape == (sol.t.size, sol.grid.n_cells) and bool(np.all(np.isfinite(sol.c)))
         return {"outcome": "ok", "finite": good}
 
+    def in_process(case):
+        # memdiff.main(argv) in this child, as the entry point calls it: its exit code and stderr; an
+        # exception it lets through is a traceback in a shell
+        import contextlib, io
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = memdiff.cli.main(case["argv"])
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else 1
+            except BaseException:
+                traceback.print_exc()
+                code = 1
+        return {"outcome": "exit", "code": code, "stderr": err.getvalue()}
+
     def cli(case):
         # a real process per case, forked from this one (already imported): its own exit status and stderr
+        argv = ["solve", "--resume", case["path"], "--no-progress"]
         err = case["path"] + ".stderr"
         pid = os.fork()
         if pid == 0:
@@ -357,7 +425,7 @@ CHILD = textwrap.dedent("""
             os.dup2(fd, 2)
             os.dup2(os.open(os.devnull, os.O_WRONLY), 1)
             try:
-                code = memdiff.cli.main(["solve", "--resume", case["path"], "--no-progress"])
+                code = memdiff.cli.main(argv)
             except SystemExit as exc:
                 code = exc.code if isinstance(exc.code, int) else 1
             except BaseException:
@@ -378,7 +446,7 @@ CHILD = textwrap.dedent("""
         print(json.dumps({"id": case["id"], "begin": True}), flush=True)
         start = time.perf_counter()
         try:
-            result = cli(case) if case["op"] == "cli" else api(case)
+            result = cli(case) if case["op"] == "cli" else in_process(case) if case["op"] == "main" else api(case)
         except Exception as exc:
             result = {"outcome": "raised", "type": type(exc).__name__, "message": str(exc)}
         print(json.dumps({"id": case["id"], "seconds": time.perf_counter() - start, **result}), flush=True)
@@ -493,7 +561,12 @@ def test_mutated_files_never_crash_and_are_refused_by_name(cases):
     # the valid copies read back, and most mutations are refused: the test can tell the two apart
     assert all(results[c["id"]]["outcome"] == "ok" for c in all_cases if c["label"] == "valid copy")
     assert len(accepted) < 0.25 * len(all_cases), len(accepted)
-    print(f"{len(all_cases)} cases ({n_resume} checkpoints) in {wall:.1f} s; {len(accepted)} read back as valid")
+    # issue 17's corruptions, and edits only the digest tells, are all refused (a flipped bit loaded silently)
+    issue = [c for c in all_cases if c["label"].startswith(("issue 17", "digest only"))]
+    silent = [f"{c['file']} [{c['label']}]" for c in issue if results[c["id"]]["outcome"] == "ok"]
+    assert len(issue) >= 80 and not silent, f"{len(silent)} of {len(issue)} loaded: " + ", ".join(silent[:20])
+    print(f"{len(all_cases)} cases ({n_resume} checkpoints, {len(issue)} of issue 17 and the digest) in {wall:.1f} s; "
+          f"{len(accepted)} read back as valid")
 
 
 def test_memdiff_solve_resume_on_mutated_checkpoints_exits_2_with_one_line_or_0(cases):
@@ -510,3 +583,28 @@ def test_memdiff_solve_resume_on_mutated_checkpoints_exits_2_with_one_line_or_0(
     assert not problems, "\n".join(problems)
     codes = [results[c["id"]]["code"] for c in cli]
     assert 0 in codes and 2 in codes, codes
+
+
+def test_memdiff_info_and_msd_on_mutated_solution_files_exit_2_with_one_line_or_0(cases):
+    """``memdiff info FILE`` on every mutated solution file and ``memdiff msd FILE`` on issue 17's, the
+    digest's, the valid copies and 100 others, as the entry point calls ``main`` (in a child process;
+    the test above loads each file in a child too): exit 0, or 2 with one line on stderr, never a
+    traceback."""
+    folder, all_cases = cases
+    loads = [c for c in all_cases if c["op"] == "load"]
+    named = [c for c in loads if c["label"].startswith(("issue 17", "digest")) or c["label"] == "valid copy"]
+    others = random.Random(SEED + 2).sample([c for c in loads if c not in named], 100)
+    runs = [("info", c) for c in loads] + [("msd", c) for c in named + others]
+    cli = [{**c, "op": "main", "argv": [command, c["path"]], "id": 2 * 10**6 + i} for i, (command, c) in enumerate(runs)]
+    start = time.perf_counter()
+    results, died, err = _run_batch(folder, cli, BATCH_SECONDS)
+    assert died == 0, err[-2000:]
+    problems = [f"{c['file']} [{c['argv'][0]} {c['label']}]: {_problem(c, results[c['id']])}" for c in cli
+                if _problem(c, results[c["id"]])]
+    assert not problems, f"{len(problems)} of {len(cli)} runs:\n" + "\n".join(problems[:40])
+    codes = [results[c["id"]]["code"] for c in cli]
+    issue = [c for c in cli if c["label"].startswith(("issue 17", "digest only"))]
+    assert len(issue) >= 100 and all(results[c["id"]]["code"] == 2 for c in issue)
+    assert all(results[c["id"]]["code"] == 0 for c in cli if c["label"] == "valid copy")
+    print(f"{len(cli)} runs of memdiff info/msd ({len(loads)} files) in {time.perf_counter() - start:.1f} s: "
+          f"{codes.count(0)} exit 0, {codes.count(2)} exit 2 with one line")

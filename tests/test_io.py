@@ -216,8 +216,8 @@ def _rewritten(src, out, attrs=None, drop=(), dims=None, **arrays):
 
 
 FILE_CASES = [  # (file, changes, what the message says)
-    ("gl", dict(attrs={"kernel": "nope"}), r": unknown kernel 'nope'; available: .* \(is the package that provides its "
-                                           r"kernel installed\?\)$"),
+    ("gl", dict(attrs={"kernel": "nope"}), r"file attribute 'kernel': must be a registered kernel \(.*power_law.*\), got "
+                                           r"'nope' \(is the package that provides it installed\?\)$"),
     ("gl", dict(attrs={"kernel": 5}), r"file attribute 'kernel': must be a non-empty string, got 5$"),
     ("gl", dict(attrs={"kernel_params": "{"}), r"'kernel_params': must be a JSON object of names and finite numbers, "
                                                r"e.g. \{\"D\": 1.0\}, got '\{'$"),
@@ -246,7 +246,7 @@ FILE_CASES = [  # (file, changes, what the message says)
     ("gl", dict(attrs={"time_grid_uniform": np.int32(2)}), r"'time_grid_uniform': must be an integer in \[0, 1\], got 2$"),
     ("gl", dict(attrs={"tol": 1e-10}), r"file attribute 'tol': must be absent for scheme 'gl' \(it takes no "
                                        r"tolerance\), got 1e-10$"),
-    ("soe", dict(attrs={"tol": None}), r"file attribute 'tol': must be a finite number > 0 and < 1, got None$"),
+    ("soe", dict(attrs={"tol": None}), r"file attribute 'tol': must be present, got no such attribute$"),
     ("soe", dict(attrs={"tol": 2.0}), r"file attribute 'tol': must be a finite number > 0 and < 1, got 2.0$"),
     ("gl", dict(attrs={"memdiff_format": np.array([1, 2], dtype=np.int32)}), r"is not a memdiff solution file \(no "
                                                                              r"'memdiff-solution-1' format attribute\)$"),
@@ -287,13 +287,215 @@ def test_solution_file_fields_are_checked_against_each_other(saved_files, tmp_pa
 
 
 def test_a_file_rewritten_unchanged_or_with_fewer_saves_loads_equal(saved_files, tmp_path):
-    """The checks accept what memdiff writes, and a consistent edit: fewer saved times."""
+    """The checks accept what memdiff writes, and a consistent edit: fewer saved times (without the digest,
+    which the edit would contradict)."""
     sol = memdiff.load(saved_files["graded"])
     same = memdiff.load(_rewritten(saved_files["graded"], tmp_path / "same.nc"))
     np.testing.assert_array_equal(same.c, sol.c)
     assert np.array_equal(same.time_grid.t, sol.time_grid.t) and not same.time_grid.is_uniform and same.tol == sol.tol
     with xr.open_dataset(saved_files["gl"], engine="scipy") as ds:
         t, c = ds["t"].values[::10], ds["c"].values[::10]
-    fewer = memdiff.load(_rewritten(saved_files["gl"], tmp_path / "fewer.nc", t=t, c=c))
+    fewer = memdiff.load(_rewritten(saved_files["gl"], tmp_path / "fewer.nc", t=t, c=c, attrs={"data_sha256": None}))
     np.testing.assert_array_equal(fewer.c, c)
     assert np.all(np.isfinite(fewer.msd()))
+
+
+# --- issue 17: the corruptions the issue lists, and a digest of what was written ---------------------
+
+
+def _cli(*args) -> tuple[int, str]:
+    """``memdiff ARGS`` in this process (``cli.main``, as the entry point calls it): exit code and stderr.
+    An exception that ``main`` lets through fails the test, as a traceback would in a shell."""
+    import contextlib
+    import io
+
+    from memdiff import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main(list(args))
+        except SystemExit as stop:  # argparse
+            code = stop.code if isinstance(stop.code, int) else 1
+    return code, err.getvalue()
+
+
+def _bit_flipped(raw: bytes, values: np.ndarray, index: int = 0) -> bytes:
+    """``raw`` with the lowest bit of ``values.ravel()[index]`` flipped where the file stores it (NetCDF 3:
+    big-endian float64): that value changed by one ulp, nothing else."""
+    at = raw.find(np.ascontiguousarray(values, dtype=">f8").tobytes())
+    assert at > 0, "the array's bytes are not in the file"
+    j = at + 8 * index + 7
+    return raw[:j] + bytes([raw[j] ^ 1]) + raw[j + 1:]
+
+
+def _arrays(path):
+    with xr.open_dataset(path, engine="scipy", mask_and_scale=False, decode_times=False) as ds:
+        return {k: np.array(ds[k].values) for k in ("c", "t", "z", "step_times")}
+
+
+def _issue_file(src, out, case):
+    """The corruption ``case`` of the issue applied to the file ``src``, written to ``out``."""
+    raw = src.read_bytes()
+    a = _arrays(src)
+    nested = "[" * 100_000 + "]" * 100_000
+    if case == "cut to 100 bytes":
+        out.write_bytes(raw[:100])
+        return out
+    if case == "a flipped bit in c":
+        out.write_bytes(_bit_flipped(raw, a["c"], int(np.flatnonzero(a["c"])[0])))
+        return out
+    changes = {
+        "n_cells half the columns": dict(attrs={"n_cells": np.int32(12)}),
+        "a wrong L": dict(attrs={"L": 3.0}),
+        "z scaled": dict(z=a["z"] * (1 + 1e-7)),
+        "t reversed": dict(t=a["t"][::-1].copy(), c=a["c"][::-1].copy()),
+        "attribute L missing": dict(attrs={"L": None}),
+        "kernel_params nested 1e5 deep": dict(attrs={"kernel_params": nested}),
+        "kernel nested 1e5 deep": dict(attrs={"kernel": nested}),
+    }[case]
+    return _rewritten(src, out, **changes)
+
+
+ISSUE_17 = {  # the issue's corruption: what the one line says
+    "n_cells half the columns": r"file attribute 'n_cells': must be the length of z, 24, got 12$",
+    "a wrong L": r"file variable 'z': must be the centres of 24 cells on \[-L, L\] = \[-3, 3\], got ",
+    "z scaled": r"file variable 'z': must be the centres of 24 cells on \[-L, L\] = \[-1.5, 1.5\], got ",
+    "t reversed": r"file variable 't': must be strictly increasing, got 0.1 then 0.098 at index 0$",
+    "a flipped bit in c": r"file attribute 'data_sha256': must be the SHA-256 of the variables and run attributes as "
+                          r"written \(the file changed after writing: they now hash to [0-9a-f]{16}\.\.\.\), got '[0-9a-f]{64}'$",
+    "attribute L missing": r"file attribute 'L': must be present, got no such attribute$",
+    "cut to 100 bytes": r" is not a readable memdiff file \(damaged NetCDF: [^\n]+\)$",
+    "kernel_params nested 1e5 deep": r"file attribute 'kernel_params': must be a JSON object of names and finite numbers, "
+                                     r"e.g. \{\"D\": 1.0\}, of at most 10000 characters, got '\[+\.\.\. \(200000 characters\)$",
+    "kernel nested 1e5 deep": r"file attribute 'kernel': must be a registered kernel \(.*fickian.*\), got '\[+\.\.\. "
+                              r"\(is the package that provides it installed\?\)$",
+}
+
+
+@pytest.mark.parametrize("case", list(ISSUE_17))
+def test_the_corrupted_files_of_issue_17_are_refused_in_one_line(saved_files, tmp_path, case):
+    """Each corruption the issue lists: ``load`` raises one short ValueError line naming the file and the
+    field, and ``memdiff info`` and ``memdiff msd`` end with exit 2 and that line on stderr. (A flipped
+    bit in c loaded silently; a missing attribute said "got None"; 200,000 characters of nested JSON in
+    the kernel's name were quoted whole.)"""
+    path = _issue_file(saved_files["gl"], tmp_path / "bad.nc", case)
+    with pytest.raises(ValueError) as info:
+        memdiff.load(path)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(repr(str(path))) and len(message) < 500, message
+    assert re.search(ISSUE_17[case], message), message
+    for command in ("info", "msd"):
+        code, err = _cli(command, str(path))
+        assert code == 2 and err == f"memdiff {command}: error: {message}\n", (code, err)
+
+
+def _digest(path) -> str:
+    """The digest as memdiff.io documents it, computed here from the file independently of memdiff."""
+    import hashlib
+
+    with xr.open_dataset(path, engine="scipy", mask_and_scale=False, decode_times=False) as ds:
+        arrays = {k: np.array(ds[k].values) for k in ("c", "t", "z", "step_times")}
+        attrs = dict(ds.attrs)
+    h = hashlib.sha256(b"memdiff-solution-digest-1\n")
+    for name, arr in arrays.items():
+        h.update(f"{name} {arr.shape}\n".encode())
+        h.update(np.ascontiguousarray(arr, dtype=">f8").tobytes())
+    run = ["memdiff_format", "kernel", "kernel_params", "scheme", "n_cells", "L", "dt", "n_steps", "wall_time", "grading",
+           "time_grid_uniform", "tol"]
+    native = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in attrs.items()}
+    h.update(json.dumps([[k, native.get(k)] for k in run]).encode())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("name", ["gl", "soe", "graded"])
+def test_a_file_records_the_sha256_of_its_variables_and_run_attributes(saved_files, name):
+    """``data_sha256``: SHA-256 of c, t, z and step_times (name, shape, big-endian float64 bytes) and of the
+    attributes ``load`` reads, as a JSON list of [name, value] (an absent tol as null)."""
+    with xr.open_dataset(saved_files[name], engine="scipy") as ds:
+        recorded = ds.attrs["data_sha256"]
+    assert re.fullmatch(r"[0-9a-f]{64}", recorded) and recorded == _digest(saved_files[name])
+    assert memdiff.load(saved_files[name]).to_xarray().attrs["data_sha256"] == recorded  # a round trip keeps it
+
+
+def _after_writing(src, out, case):
+    """``src`` changed after writing in a way every other check accepts, its digest kept."""
+    a = _arrays(src)
+    raw = src.read_bytes()
+    if case in ("c: one ulp", "z: one ulp"):
+        var = case[0]
+        out.write_bytes(_bit_flipped(raw, a[var], int(np.flatnonzero(a[var])[-1])))
+        return out
+    changes = {
+        "L: one ulp": dict(attrs={"L": float(np.nextafter(1.5, 2.0))}),
+        "scheme: gl to l1": dict(attrs={"scheme": "l1"}),
+        "kernel_params: alpha 0.4 to 0.45": dict(attrs={"kernel_params": '{"D_alpha": 1.0, "alpha": 0.45}'}),
+        "wall_time: doubled": dict(attrs={"wall_time": 2.0 * float(memdiff.load(src).wall_time) + 1.0}),
+        "t and c: every 10th save kept": dict(t=a["t"][::10].copy(), c=a["c"][::10].copy()),
+    }[case]
+    return _rewritten(src, out, **changes)
+
+
+@pytest.mark.parametrize("case", ["c: one ulp", "z: one ulp", "L: one ulp", "scheme: gl to l1",
+                                  "kernel_params: alpha 0.4 to 0.45", "wall_time: doubled", "t and c: every 10th save kept"])
+def test_a_file_changed_after_writing_is_refused_by_its_digest(saved_files, tmp_path, case):
+    """Changes that leave a consistent file (a datum one ulp off, another valid scheme or parameter) loaded
+    silently as a different solution; the digest written with the file names them."""
+    path = _after_writing(saved_files["gl"], tmp_path / "changed.nc", case)
+    with pytest.raises(ValueError, match=r"^'.*changed.nc': file attribute 'data_sha256': must be the SHA-256 of the "
+                                         r"variables and run attributes as written \(the file changed after writing: "
+                                         r"they now hash to [0-9a-f]{16}\.\.\.\), got '[0-9a-f]{64}'$"):
+        memdiff.load(path)
+    code, err = _cli("info", str(path))
+    assert code == 2 and err.count("\n") == 1 and "'data_sha256'" in err, (code, err)
+    # without its digest (a file written before memdiff wrote one) the same file loads
+    memdiff.load(_rewritten(path, tmp_path / "undigested.nc", attrs={"data_sha256": None}))
+
+
+@pytest.mark.parametrize("value, pattern", [
+    ("x", r"must be a SHA-256 digest \(64 hexadecimal digits\), got 'x'$"),
+    ("", r"must be a SHA-256 digest \(64 hexadecimal digits\), got ''$"),
+    ("g" * 64, r"must be a SHA-256 digest \(64 hexadecimal digits\), got 'g{64}'$"),
+    (np.int32(7), r"must be a SHA-256 digest \(64 hexadecimal digits\), got 7$"),
+    ("0" * 64, r"must be the SHA-256 of the variables and run attributes as written .*, got '0{64}'$"),
+])
+def test_a_damaged_digest_is_refused(saved_files, tmp_path, value, pattern):
+    path = _rewritten(saved_files["gl"], tmp_path / "bad.nc", attrs={"data_sha256": value})
+    with pytest.raises(ValueError, match=r"file attribute 'data_sha256': " + pattern):
+        memdiff.load(path)
+
+
+@pytest.mark.parametrize("name", ["gl", "soe", "graded"])
+def test_a_file_without_a_digest_loads_as_before(saved_files, tmp_path, name):
+    """Files written before memdiff recorded ``data_sha256`` load unchanged (their other fields checked
+    as ever); saving the result writes a digest."""
+    old = _rewritten(saved_files[name], tmp_path / "old.nc", attrs={"data_sha256": None})
+    with xr.open_dataset(old, engine="scipy") as ds:
+        assert "data_sha256" not in ds.attrs
+    sol, back = memdiff.load(saved_files[name]), memdiff.load(old)
+    for field in ("t", "z", "c"):
+        assert np.array_equal(getattr(back, field), getattr(sol, field))
+    assert (back.kernel, back.scheme, back.grid, back.tol) == (sol.kernel, sol.scheme, sol.grid, sol.tol)
+    assert back.save(tmp_path / "new.nc") and _digest(tmp_path / "new.nc") == _digest(saved_files[name])
+
+
+RUN_ATTRIBUTES = ["kernel", "kernel_params", "scheme", "n_cells", "L", "n_steps", "dt", "wall_time", "grading",
+                  "time_grid_uniform"]
+
+
+@pytest.mark.parametrize("name, attribute", [("gl", a) for a in RUN_ATTRIBUTES] + [("soe", "tol")])
+def test_a_missing_attribute_is_named_as_missing(saved_files, tmp_path, name, attribute):
+    """Each attribute ``load`` reads: one line saying it is absent (not "got None", a value no NetCDF
+    attribute can hold)."""
+    path = _rewritten(saved_files[name], tmp_path / "bad.nc", attrs={attribute: None})
+    with pytest.raises(ValueError, match=rf"^'.*bad.nc': file attribute '{attribute}': must be present, got no such "
+                                         rf"attribute$"):
+        memdiff.load(path)
+
+
+@pytest.mark.parametrize("variable", ["c", "t", "z", "step_times"])
+def test_a_missing_variable_is_named_as_missing(saved_files, tmp_path, variable):
+    path = _rewritten(saved_files["gl"], tmp_path / "bad.nc", drop=(variable,))
+    with pytest.raises(ValueError, match=rf"^'.*bad.nc': file variable '{variable}': must be present, got no such "
+                                         rf"variable$"):
+        memdiff.load(path)
