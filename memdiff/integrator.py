@@ -32,6 +32,7 @@ OK = -1
 MAX_DEFAULT_SAVES = 1001
 _SOURCE_BUFFER = 1 << 22  # floats of source step-integrals held at once
 _GAUSS3 = leggauss(3)
+_EPS = float(np.finfo(float).eps)
 
 
 
@@ -44,7 +45,9 @@ def step_count(t_final, dt) -> tuple[float, int, float]:
     if not ratio <= MAX_STEPS:
         raise ValueError(f"dt must be >= t_final / {MAX_STEPS:.0e} = {t_final / MAX_STEPS:.3g} (at most "
                          f"{MAX_STEPS:.0e} steps), got {dt!r}: t_final / dt = {ratio:.3g} steps")
-    n_steps = max(1, math.ceil(ratio - 1e-9 * ratio))
+    # a ratio within rounding (a few ulps) above an integer N is N steps; 1e-9 of the ratio was a whole
+    # step at 1e9 steps (dt = 1e-9 gave 999999999 steps, each above dt)
+    n_steps = max(1, math.ceil(ratio - 4.0 * _EPS * ratio))
     return t_final, n_steps, t_final / n_steps
 
 
@@ -225,10 +228,24 @@ def integrate(scheme, saves, *, snapshots=None, n_start: int = 0, wall_before: f
     """
     c = scheme.state["c"]
     tg = scheme.time_grid
+    # every saved row is written into one array allocated up front, never stacked at the end: the
+    # saved fields are held once (np.array of a list of rows held them twice, and a run of 16 GiB of
+    # saves failed with MemoryError after all its steps)
+    rows = [] if snapshots is None else snapshots
+    saved = np.empty((saves.size, c.size))
+    for i, row in enumerate(rows):
+        saved[i] = row
+        rows[i] = saved[i]
+
+    def state():
+        row = saved[len(rows)]
+        row[:] = c
+        return row
+
     try:
         snaps, wall = run(
-            scheme.advance, c.copy, scheme.grid, tg.t, saves, with_source=scheme.source is not None, progress=progress,
-            n_start=n_start, snapshots=snapshots, on_chunk=None if checkpoint is None else checkpoint.maybe_write,
+            scheme.advance, state, scheme.grid, tg.t, saves, with_source=scheme.source is not None, progress=progress,
+            n_start=n_start, snapshots=rows, on_chunk=None if checkpoint is None else checkpoint.maybe_write,
             chunk_every=None if checkpoint is None else checkpoint.every_steps,
         )
     except Interrupted as stop:
@@ -236,14 +253,14 @@ def integrate(scheme, saves, *, snapshots=None, n_start: int = 0, wall_before: f
         if checkpoint is not None:
             checkpoint.write(stop.n, stop.snapshots, wall_before)
             path = checkpoint.path
-        steps, rows = _with_state(saves[: len(stop.snapshots)], stop.snapshots, stop.n, c)
-        partial = solution(scheme, steps, rows, wall_before)
+        steps, kept = _with_state(saves[: len(stop.snapshots)], stop.snapshots, stop.n, c)
+        partial = solution(scheme, steps, kept, wall_before)
         raise SolveInterrupted(stop.n, float(tg.t[stop.n]), partial, path) from None
     except NonFiniteStateError as err:
         if rebuild is not None and err.last_good is None:
             err.last_good = _replay(rebuild, saves, err.step - 1)
         raise
-    return solution(scheme, saves, snaps, wall_before + wall)
+    return solution(scheme, saves, saved[: len(snaps)], wall_before + wall)
 
 
 def _replay(rebuild, saves, last):
@@ -271,7 +288,8 @@ def _with_state(steps_saved, snaps, n, c):
 
 
 def solution(scheme, steps, snaps, wall):
-    """The :class:`~memdiff.Solution` of ``scheme``'s run with rows ``snaps`` at step indices ``steps``."""
+    """The :class:`~memdiff.Solution` of ``scheme``'s run with rows ``snaps`` (a list of rows, or an
+    array taken as it is) at step indices ``steps``."""
     from .solution import Solution
 
     steps = np.asarray(steps, dtype=np.int64)
@@ -279,7 +297,7 @@ def solution(scheme, steps, snaps, wall):
     return Solution(
         t=tg.t[steps],
         z=scheme.grid.z.copy(),
-        c=np.array(snaps),
+        c=snaps if isinstance(snaps, np.ndarray) else np.array(snaps),
         kernel=scheme.kernel,
         scheme=scheme.name,
         dt=float(tg.steps.max()),

@@ -38,10 +38,14 @@ import numpy as np
 from . import _backend, _checkpoint, _validate, integrator, schemes
 from ._stack import caller_stacklevel
 from .grid import Grid
+from .quadrature.fitted import MAX_TERMS
+from .quadrature.soe import check_soe_size, soe_terms_bound
+from .schemes._checks import (MAX_HISTORY_ROUNDING, MAX_IMPLICIT_COEFFICIENT, SOE_MIN_ALPHA, check_soe_alpha,
+                              faster_than_direct)
+from .schemes._direct import DirectScheme
 from .schemes.base import refusal, time_changed
-from .schemes._checks import MAX_HISTORY_ROUNDING, MAX_IMPLICIT_COEFFICIENT, SOE_MIN_ALPHA, check_soe_alpha
 from .solution import Solution
-from .timegrid import TimeGrid
+from .timegrid import TimeGrid, check_memory, format_bytes
 
 __all__ = ["MAX_HISTORY_ROUNDING", "MAX_IMPLICIT_COEFFICIENT", "SOE_MIN_ALPHA", "build_scheme", "resume", "solve"]
 
@@ -104,7 +108,12 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
     Raises
     ------
     ValueError, TypeError
-        Bad arguments (the message names the argument, its value and the range).
+        Bad arguments (the message names the argument, its value and the range). Also, before
+        anything is allocated, a run whose estimated memory (saved fields, step times, history,
+        working fields) exceeds :func:`memdiff.timegrid.memory_limit` (half the physical memory,
+        or ``$MEMDIFF_MEMORY_LIMIT`` bytes), and an ``soe`` run whose sum of exponentials cannot be
+        met or built (:func:`memdiff.quadrature.soe.check_soe_size`: tol >= 1e-14, ...); each
+        names the argument, the estimate and the way out.
     memdiff.NonFiniteStateError
         The state became non-finite (step and time in the message); its ``last_good``
         holds the snapshots saved before and the last finite state.
@@ -116,17 +125,20 @@ def solve(kernel, grid, c0, *, t_final=None, dt=None, time_grid=None, scheme=Non
         raise TypeError(f"grid must be a memdiff.Grid, got {grid!r}")
     progress = _validate.boolean("progress", progress)
     _backend.get(backend)  # a bad name is refused before anything is built
-    tg = _time_grid(t_final, dt, time_grid)
     if source is not None and not callable(source):
         raise TypeError(f"source must be a callable s(t, z) or None, got {source!r}")
     if checkpoint is not None and source is not None:
         raise ValueError("checkpoint: a run with a source cannot be checkpointed (a callable cannot be saved)")
+    # everything that can be refused without allocating is, before the time grid is built
+    tg, t_final, n_steps = _time_grid_size(t_final, dt, time_grid)
+    cls = schemes.select(kernel, scheme, n_steps=n_steps, tol=tol)
+    options = _options(cls, tol)
+    modes = _memory_modes(cls, kernel, scheme, tg, t_final, n_steps, options)  # refuses an SOE that cannot be built
+    _check_memory(cls, kernel, grid.n_cells, n_steps, save_at, modes, time_arg="dt" if tg is None else "time_grid")
+    if tg is None:
+        tg = TimeGrid.uniform(t_final, n_steps)
     saves = integrator.save_steps(save_at, tg.t)
     c = integrator.initial_field("c0", c0, grid)
-    cls = schemes.select(kernel, scheme, n_steps=tg.n_steps, tol=tol)
-    options = _options(cls, tol)
-    if scheme is None and cls is schemes.SOEScheme:
-        check_soe_alpha(kernel, None)
     _warn_if_ill_posed(kernel)
 
     def build():
@@ -205,17 +217,80 @@ def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False, back
                                 progress=progress, checkpoint=writer, rebuild=rebuild)
 
 
-def _time_grid(t_final, dt, time_grid) -> TimeGrid:
+def _time_grid_size(t_final, dt, time_grid) -> tuple[TimeGrid | None, float, int]:
+    """``(time_grid, t_final, n_steps)``; ``time_grid`` is None when it is still to be built, uniform."""
     if time_grid is not None:
         if not isinstance(time_grid, TimeGrid):
             raise TypeError(f"time_grid must be a memdiff.TimeGrid, got {time_grid!r}")
         if t_final is not None or dt is not None:
             raise ValueError("give either t_final and dt, or time_grid, not both")
-        return time_grid
+        return time_grid, time_grid.t_final, time_grid.n_steps
     if t_final is None or dt is None:
         raise ValueError("t_final and dt are required (or pass time_grid)")
     t_final, n_steps, _ = integrator.step_count(t_final, dt)
-    return TimeGrid.uniform(t_final, n_steps)
+    return None, t_final, n_steps
+
+
+#: What a run holds at its peak, estimated before anything is allocated (measured with tracemalloc,
+#: 2 .. 10⁵ cells, 10 .. 2·10⁴ steps; tests/test_limits.py checks that the estimate covers the peak):
+#: arrays of its step times (the grid's, the scheme's writable copy, one of step sizes) ...
+TIME_COPIES = 3
+#: ... of a direct-history scheme (gl, l1, product: also its weights; measured 7.3-7.6) ...
+DIRECT_TIME_COPIES = 8
+#: ... working fields of n_cells (the state, the tridiagonal factors, z, the initial field; measured 10-11) ...
+FIELD_COPIES = 12
+#: ... per saved field, besides its 8·n_cells bytes (the row's array object, list slot, step and time) ...
+SAVE_OVERHEAD = 192
+#: ... and the bookkeeping of any run (small arrays and Python objects).
+FIXED_BYTES = 64 * 2**10
+
+
+def _memory_modes(cls, kernel, scheme, tg, t_final: float, n_steps: int, options: dict) -> int:
+    """How many memory modes per face the scheme keeps (at most); for ``soe``, after refusing a sum of
+    exponentials that cannot be met or built (:func:`memdiff.quadrature.soe.check_soe_size`)."""
+    if issubclass(cls, schemes.SOEScheme):
+        check_soe_alpha(kernel, scheme)
+        if n_steps < 2:
+            return 0
+        one_minus, tol = 1.0 - kernel.riemann_liouville.alpha, options.get("tol", cls.default_tol)
+        dt_min = t_final / n_steps if tg is None else float(tg.steps.min())
+        check_soe_size(one_minus, dt_min, t_final, tol)
+        return soe_terms_bound(one_minus, dt_min, t_final, tol)
+    if issubclass(cls, schemes.ExponentialScheme) and not cls.runs_time_change:
+        es = kernel.exponential_sum()
+        return MAX_TERMS if es is None else es.weights.size
+    return 0
+
+
+def _check_memory(cls, kernel, n_cells: int, n_steps: int, save_at, modes: int, time_arg: str) -> None:
+    """Refuse a run whose arrays cannot fit in :func:`memdiff.timegrid.memory_limit`, with the estimate
+    by part and the argument behind the largest: saved fields (``save_at``), step times (``dt`` or
+    ``time_grid``), a direct history (``scheme``), working fields (``grid``)."""
+    n_saves = min(n_steps + 1, integrator.MAX_DEFAULT_SAVES if save_at is None else max(int(np.size(save_at)), 1))
+    direct = issubclass(cls, (DirectScheme, schemes.L1Scheme))
+    steps = 8.0 * (n_steps + 1)
+    parts = {  # name: (bytes, what they are, argument, the way out)
+        "saves": (n_saves * (8.0 * n_cells + SAVE_OVERHEAD), f"{n_saves} saved fields of {n_cells} cells",
+                  "save_at" if save_at is not None else f"save_at (default: {n_saves} saves)", None),
+        "time": ((DIRECT_TIME_COPIES if direct else TIME_COPIES) * steps,
+                 f"the step times of {n_steps} steps ({DIRECT_TIME_COPIES if direct else TIME_COPIES} arrays of 8 bytes "
+                 "a step)", time_arg, "use fewer steps" + (" (a larger dt)" if time_arg == "dt" else "")),
+        "fields": (8.0 * n_cells * (FIELD_COPIES + modes) + FIXED_BYTES, f"the working fields of {n_cells} cells"
+                   + (f" with at most {modes} memory modes" if modes else ""), "grid", "use fewer cells"),
+    }
+    if direct:
+        parts["history"] = (steps * (n_cells - 1), f"the direct history of scheme {cls.name!r} (the face gradients of "
+                            f"{n_steps + 1} steps on {n_cells} cells)", f"{time_arg}, scheme",
+                            f"{faster_than_direct(kernel)}; or use fewer steps or cells")
+    total = sum(p[0] for p in parts.values())
+    largest = max(parts, key=lambda k: parts[k][0])
+    argument, advice = parts[largest][2], parts[largest][3]
+    if largest == "saves":
+        rest = total - parts["saves"][0]
+        advice = lambda limit: (f"save fewer times (at most {max(int((limit - rest) // (8.0 * n_cells + SAVE_OVERHEAD)), 0)} "
+                                f"fields of {n_cells} cells fit) or use fewer cells")
+    detail = "; ".join(f"{format_bytes(p[0])} for {p[1]}" for p in sorted(parts.values(), key=lambda p: -p[0]))
+    check_memory(f"{argument}: this run", total, advice, detail=detail)
 
 
 def _warn_if_ill_posed(kernel) -> None:

@@ -25,12 +25,28 @@ from scipy.linalg import lstsq, qr
 
 from .. import _validate
 from ..kernels import MemoryKernel
+from ..timegrid import check_memory, format_bytes
 from .base import ConvolutionRule
 
-__all__ = ["SOEApproximation", "soe_approximation", "SumOfExponentialsL1", "SOEPlan"]
+__all__ = ["SOEApproximation", "soe_approximation", "SumOfExponentialsL1", "SOEPlan", "SOE_MAX_NODES", "SOE_MAX_RANGE",
+           "SOE_MIN_ALPHA", "SOE_MIN_TOL", "check_soe_size", "soe_terms_bound", "trapezoid_nodes"]
 
 _FIT_POINTS = 3000
 _CHECK_POINTS = 8000
+
+#: The smallest tolerance: in double precision the sum meets 1e-14 (measured max relative error
+#: 3e-15 .. 1e-14 for alpha = 0.1 .. 0.99999 and t_final/dt = 1e2 .. 1e9, 0.1 .. 11 s), and not less:
+#: tol = 1e-15 searched for 107 s before failing, 1e-30 did not finish in 580 s. Refused below it.
+SOE_MIN_TOL = 1e-14
+#: The widest range t_final / dt: the build took 7 s at 1e16 and 28-300 s at 1e30. Refused above it.
+SOE_MAX_RANGE = 1e16
+#: The most trapezoid nodes the sum may start from (several arrays of 8 bytes a node before
+#: compression): 1 - alpha = SOE_MIN_ALPHA needs at most 1.84e7 (tol = 1e-14, range 1e16; 2.8 s).
+SOE_MAX_NODES = 2 * 10**7
+#: The smallest power-law alpha of scheme ``"soe"`` (its sum is of t^(-alpha), whose trapezoid rule
+#: needs ~1/alpha nodes): measured build time 2.8 s at alpha = 1e-5, 17 s at 3e-6, 34 s at 1e-6,
+#: 127 s at 3e-7, and 98 GiB at 1e-8 (1.13 PiB at 1e-12; below 1e-16, 1 - alpha rounds to 1).
+SOE_MIN_ALPHA = 1e-5
 
 
 
@@ -98,6 +114,59 @@ def _trapezoid_sum(a: float, dt: float, t_final: float, tol: float) -> tuple[np.
     return np.exp(x), c * h * np.exp((1.0 - a) * x)
 
 
+def _nodes(one_minus_alpha: float, dt: float, t_final: float, tol: float) -> float:
+    """The length of :func:`_trapezoid_sum`'s rule for ``1 - alpha`` and tolerance ``tol``, without building it."""
+    L = math.log(1.0 / tol)
+    h = math.pi**2 / (L + 3.0)
+    x_min = (math.log(tol) + math.log(one_minus_alpha) - 2.3) / one_minus_alpha - math.log(t_final)
+    x_max = math.log((L + 5.0) / dt)
+    return max(math.ceil((x_max + h - x_min) / h), 0)
+
+
+def trapezoid_nodes(alpha, dt, t_final, tol=1e-10) -> float:
+    r"""How many trapezoid nodes :func:`soe_approximation` starts from (before compression), computed
+    without building them: about :math:`\log(1/\mathrm{tol})^2/(\pi^2 (1-\alpha))`, from its lower
+    tail, which decays like :math:`e^{(1-\alpha)x}`."""
+    return _nodes(1.0 - float(alpha), float(dt), float(t_final), 0.1 * float(tol))
+
+
+def soe_terms_bound(alpha, dt, t_final, tol=1e-10) -> int:
+    """An upper bound of the terms M of :func:`soe_approximation` (computed without building it): the
+    trapezoid nodes left after the slow tail is thinned, which the compression only removes
+    (measured M = 28-95 for bounds of 70-180 at tol = 1e-14 .. 1e-10, t_final/dt = 1e2 .. 1e9).
+    When the thinned sum misses tol the full rule is compressed instead, and may keep more."""
+    tol = 0.1 * float(tol)
+    L = math.log(1.0 / tol)
+    h = math.pi**2 / (L + 3.0)
+    one_minus = 1.0 - float(alpha)
+    x_min = (math.log(tol) + math.log(one_minus) - 2.3) / one_minus - math.log(t_final)
+    x_max = math.log((L + 5.0) / dt)
+    x_slow = math.log(_SLOW / t_final)  # nodes below it form the slow tail, thinned to _TAIL_NODES
+    upper = math.ceil((x_max - max(x_min, x_slow)) / h) + 1
+    tail = math.ceil(max(x_slow - x_min, 0.0) / h)
+    return max(upper, 0) + min(tail, _TAIL_NODES + 1)
+
+
+def check_soe_size(alpha: float, dt: float, t_final: float, tol: float) -> None:
+    """Refuse (``ValueError``) a sum of exponentials that double precision cannot meet or that would
+    take minutes or gigabytes to build: ``tol`` below :data:`SOE_MIN_TOL`, ``t_final / dt`` above
+    :data:`SOE_MAX_RANGE`, more than :data:`SOE_MAX_NODES` trapezoid nodes. Arguments already valid."""
+    if tol < SOE_MIN_TOL:
+        raise ValueError(f"tol must be >= {SOE_MIN_TOL:g} for a sum of exponentials, got {tol!r}: in double precision "
+                         f"its relative error stops at about 1e-14 (tol = 1e-15 searched for 107 s and failed); use "
+                         f"{SOE_MIN_TOL:g} <= tol < 1")
+    if t_final / dt > SOE_MAX_RANGE:
+        raise ValueError(f"dt must be >= t_final / {SOE_MAX_RANGE:g} = {t_final / SOE_MAX_RANGE:g} for a sum of "
+                         f"exponentials, got {dt!r} (t_final / dt = {t_final / dt:.3g}; 1e30 took 28-300 s to build); "
+                         "use a larger smallest step or a milder grading")
+    nodes = trapezoid_nodes(alpha, dt, t_final, tol)
+    if nodes > SOE_MAX_NODES:
+        raise ValueError(f"alpha = {alpha!r}: the sum of exponentials of t^(alpha-1) starts from {nodes:.3g} trapezoid "
+                         f"nodes ({format_bytes(8.0 * nodes)}), above {SOE_MAX_NODES:.0e}: its lower tail decays like "
+                         f"e^((1-alpha) x), so it needs ~1/(1 - alpha) nodes; 1 - alpha >= {SOE_MIN_ALPHA:g} always "
+                         f"fits (at most 1.84e7 nodes, at tol = {SOE_MIN_TOL:g})")
+
+
 def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     r"""Sum of exponentials for the RL kernel :math:`t^{\alpha-1}/\Gamma(\alpha)` on ``[dt, t_final]``.
 
@@ -108,13 +177,20 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     dt, t_final : float
         The range, ``0 < dt < t_final``.
     tol : float
-        Maximum relative error, in (0, 1); default 1e-10. Below about 1e-14 round-off
-        in the exponentials is the limit.
+        Maximum relative error, in [1e-14, 1) (:data:`SOE_MIN_TOL`: below it round-off in the
+        exponentials is the limit); default 1e-10.
 
     Returns
     -------
     SOEApproximation
         With its measured ``max_rel_error`` (<= ``tol``).
+
+    Raises
+    ------
+    ValueError
+        Before anything is built, for a sum that cannot be met or would take minutes or
+        gigabytes (:func:`check_soe_size`): tol < 1e-14, t_final / dt > 1e16, more than 2e7
+        trapezoid nodes (1 - alpha below about 1e-5).
     """
     # validated here, built (and cached: sweeps reuse the same grids) below
     alpha = _validate.in_interval("alpha", alpha, 0.0, 1.0)
@@ -123,6 +199,7 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     tol = _validate.in_interval("tol", tol, 0.0, 1.0)
     if not dt < t_final:
         raise ValueError(f"dt must be < t_final = {t_final:g}, got {dt!r}")
+    check_soe_size(alpha, dt, t_final, tol)
     return _build(alpha, dt, t_final, tol)
 
 
@@ -159,6 +236,10 @@ def _build(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximat
     thin = _compress(alpha, dt, t_final, tol, *_thin_slow_tail(s, w, t_final))
     if thin is not None:
         return thin
+    # the full rule's compression holds ~4 matrices of (fit or check points) x nodes
+    check_memory(f"tol = {tol:g}, alpha = {alpha!r}: the sum with its slow tail thinned does not meet tol, and "
+                 f"compressing the full rule of {s.size} nodes", 8.0 * (3 * _FIT_POINTS + _CHECK_POINTS) * s.size,
+                 "use a larger tol")
     full = _compress(alpha, dt, t_final, tol, s, w)  # the thinned tail was not enough: the full rule
     if full is None:
         raise ValueError(f"tol = {tol:g} cannot be met; use tol >= 1e-14")
@@ -238,6 +319,11 @@ class SumOfExponentialsL1(ConvolutionRule):
         a = rl.alpha
         tol = cls.default_tol if tol is None else tol
         t_final = dt * n_steps if t_final is None else t_final
+        if not a >= SOE_MIN_ALPHA:  # named by the kernel's alpha: 1 - alpha rounds to 1 below 1e-16
+            nodes = _nodes(a, dt, max(t_final, 2.0 * dt), 0.1 * tol)
+            raise ValueError(f"scheme 'soe' needs alpha >= {SOE_MIN_ALPHA:g}, got alpha={a!r}: the sum of exponentials "
+                             f"of its history kernel t^(-alpha) needs ~1/alpha trapezoid nodes ({nodes:.3g} here, "
+                             f"{format_bytes(8.0 * nodes)}); use scheme='l1', which is accurate down to alpha = 1e-300")
         if n_steps < 2 or not dt < t_final:  # one step: no history at all
             soe = SOEApproximation(np.zeros(0), np.zeros(0), 1.0 - a, dt, t_final, tol, 0.0)
         else:

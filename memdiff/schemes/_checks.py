@@ -8,10 +8,11 @@ import warnings
 import numpy as np
 
 from .._stack import caller_stacklevel
+from ..quadrature.soe import SOE_MIN_ALPHA
 
 __all__ = ["MAX_DIRECT_BYTES", "MAX_DIRECT_WORK", "MAX_HISTORY_ROUNDING", "MAX_IMPLICIT_COEFFICIENT", "SOE_MIN_ALPHA",
            "WARN_DIRECT_WORK", "check_direct_cost", "check_implicit", "check_soe_alpha",
-           "check_weights"]
+           "check_weights", "faster_than_direct"]
 
 def check_weights(what: str, arrays, implicit_weight: float) -> None:
     """``what`` reads "<kernel> under scheme '<name>'"."""
@@ -35,10 +36,9 @@ MAX_IMPLICIT_COEFFICIENT = 1e20
 MAX_HISTORY_ROUNDING = 1e-8
 
 
-#: Below this alpha the SOE of t^(-alpha) needs ~1/alpha trapezoid nodes before compression:
-#: measured build time 2.8 s at alpha = 1e-5, 17 s at 3e-6, 34 s at 1e-6, 127 s at 3e-7, and
-#: 98 GiB at 1e-8 (below 1e-16, 1 - alpha rounds to 1). Refused below it, before building.
-SOE_MIN_ALPHA = 1e-5
+# SOE_MIN_ALPHA (memdiff.quadrature.soe): below it the SOE of t^(-alpha) needs ~1/alpha trapezoid
+# nodes before compression (2.8 s to build at alpha = 1e-5, 34 s at 1e-6, 98 GiB at 1e-8). Refused
+# below it, before building.
 
 
 def check_soe_alpha(kernel, scheme) -> None:
@@ -82,6 +82,16 @@ WARN_DIRECT_WORK = 1e10
 MAX_DIRECT_BYTES = 4 * 2**30
 
 
+def faster_than_direct(kernel) -> str:
+    """What to run instead of a direct history for ``kernel`` (the advice of a refusal)."""
+    if kernel.riemann_liouville is not None:
+        return ("scheme='soe' gives the same L1 answer to its tol (default 1e-10) with O(N M) work and memory, "
+                "M ~ 30-40 exponentials (scheme=None picks it beyond 2500 steps)")
+    if kernel.exponential_sum() is not None:
+        return "scheme='exponential' is exact for this kernel's exponential sum with O(N) work and O(1) memory per face"
+    return "use fewer steps (a coarser dt)"
+
+
 def check_direct_cost(kernel, scheme: str, n_steps: int, n_cells: int) -> None:
     r"""Refuse (``ValueError``) or warn (``RuntimeWarning``) before a direct history is built.
 
@@ -93,13 +103,7 @@ def check_direct_cost(kernel, scheme: str, n_steps: int, n_cells: int) -> None:
     """
     work = 0.5 * float(n_steps) ** 2 * n_cells
     memory = 8.0 * (n_steps + 1) * (n_cells - 1)
-    if kernel.riemann_liouville is not None:
-        faster = ("scheme='soe' gives the same L1 answer to its tol (default 1e-10) with O(N M) work and memory, "
-                  "M ~ 30-40 exponentials (scheme=None picks it beyond 2500 steps)")
-    elif kernel.exponential_sum() is not None:
-        faster = "scheme='exponential' is exact for this kernel's exponential sum with O(N) work and O(1) memory per face"
-    else:
-        faster = "use fewer steps (a coarser dt)"
+    faster = faster_than_direct(kernel)
     estimate = (f"scheme {scheme!r} with {n_steps} steps on {n_cells} cells keeps a direct history: about {work:.2g} "
                 f"multiply-adds (~{work / 3e8:.2g} s at 3e8/s) and {memory / 2**30:.3g} GiB of stored gradients")
     if work > MAX_DIRECT_WORK or memory > MAX_DIRECT_BYTES:
