@@ -5,7 +5,8 @@ Points run on any ``concurrent.futures.Executor``; a ``dask.distributed.Client``
 as it is (its ``submit`` returns futures with ``result()``), so the same call scales from
 the serial default to a process pool to a Dask cluster. A failing point is recorded
 (``failed`` variable, ``failures`` attribute with its parameters and error) and filled
-with NaN; the others are kept.
+with NaN; the others are kept. A point whose outputs do not fit the others' (other names,
+dims, shapes or coordinates) is such a failed point, with the difference as its error.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import itertools
 import json
 import warnings
+from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -115,7 +117,8 @@ def sweep(spec: Callable, grid: Mapping, *, executor=None, progress: bool = Fals
     -------
     xarray.Dataset
         One dimension per swept parameter (in ``grid`` order) plus the outputs' own
-        dimensions; ``failed`` marks failed points and ``attrs["failures"]`` lists them.
+        dimensions; ``failed`` marks failed points (an error, or outputs that do not fit the
+        others': other names, dims, shapes or coordinates) and ``attrs["failures"]`` lists them.
     """
     from .io import xarray_module
 
@@ -142,6 +145,7 @@ def sweep(spec: Callable, grid: Mapping, *, executor=None, progress: bool = Fals
                 results.append(("ok", f.result()))
             except Exception as exc:
                 results.append(("error", f"{type(exc).__name__}: {exc}"))
+    results = _odd_points_failed(results)
     template = next((r for kind, r in results if kind == "ok"), None)
     if template is None:
         raise RuntimeError(f"every point of the sweep failed; first error: {results[0][1]}")
@@ -174,6 +178,46 @@ def sweep(spec: Callable, grid: Mapping, *, executor=None, progress: bool = Fals
     ds.attrs["failures"] = json.dumps(failures)
     ds.attrs["n_points"] = len(points)
     return ds
+
+
+def _coordinate(values: np.ndarray) -> tuple:
+    return values.dtype.str, values.shape, values.tobytes()
+
+
+def _signature(out: dict) -> tuple:
+    """What every point must share: output names, each output's dims and shape, its coordinates."""
+    return tuple((name, dims, arr.shape, tuple((k, _coordinate(v)) for k, v in sorted(vc.items())))
+                 for name, (dims, arr, vc) in sorted(out.items()))
+
+
+def _difference(out: dict, ref: dict) -> str:
+    """Why the outputs ``out`` of one point do not fit those of the others, ``ref``."""
+    why = "outputs differ from the other points': "
+    if sorted(out) != sorted(ref):
+        return why + f"names {sorted(out)}, the others {sorted(ref)}"
+    for name in sorted(out):
+        (dims, arr, vc), (rdims, rarr, rvc) = out[name], ref[name]
+        if dims != rdims or arr.shape != rarr.shape:
+            return why + f"{name!r} has dims {dims} and shape {arr.shape}, the others {rdims} and {rarr.shape}"
+        for k in sorted(set(vc) | set(rvc)):
+            if k not in vc or k not in rvc or _coordinate(vc[k]) != _coordinate(rvc[k]):
+                return why + f"coordinate {k!r} of {name!r} differs"
+    return why + "unknown difference"
+
+
+def _odd_points_failed(results: list) -> list:
+    """``results`` with every successful point whose outputs do not fit the others' (names, dims,
+    shapes, coordinates) turned into a failed one, with the reason. "The others" are the most common
+    kind among the successful points (the first such on a tie), so one odd point, first or not,
+    fails alone instead of making the whole sweep raise."""
+    ok = [res for kind, res in results if kind == "ok"]
+    if not ok:
+        return results
+    kinds = Counter(_signature(res) for res in ok)
+    common = kinds.most_common(1)[0][0]
+    ref = next(res for res in ok if _signature(res) == common)
+    return [(kind, res) if kind != "ok" or _signature(res) == common else ("error", _difference(res, ref))
+            for kind, res in results]
 
 
 def _bar(items, progress):

@@ -81,3 +81,45 @@ def test_exponent_is_the_spreading_exponent_and_walls_warn_once():
     np.testing.assert_allclose(tw[:2], [1 / 60, 1 / 6], rtol=0.05)
     assert np.isnan(tw[2:]).all()
     assert e[0] < 0.5  # the walls, not the memory
+
+
+def _odd(a, b):
+    """A user function whose point a = 2 returns another shape, and a = 3 other names."""
+    if a == 2.0:
+        return {"sum": a + b, "vec": np.array([a, b, 0.0])}
+    if a == 3.0:
+        return {"sum": a + b, "other": a}
+    return {"sum": a + b, "vec": np.array([a, b])}
+
+
+@pytest.mark.parametrize("first", [1.0, 2.0], ids=["odd-later", "odd-first"])
+def test_an_odd_point_is_recorded_as_failed_and_the_others_kept(first):
+    """A point whose outputs differ in shape or names from the others' made sweep() raise and lose
+    every point; it is now a failed point with the reason, whichever point comes first."""
+    grid = {"a": [first, 4.0, 5.0, 2.0 if first != 2.0 else 1.0, 3.0], "b": [10.0]}
+    ds = memdiff.sweep(_odd, grid)
+    a = ds["a"].values
+    odd = (a == 2.0) | (a == 3.0)
+    np.testing.assert_array_equal(ds["failed"].values[:, 0], odd)
+    np.testing.assert_array_equal(ds["sum"].values[~odd, 0], a[~odd] + 10.0)
+    np.testing.assert_array_equal(ds["vec"].values[~odd, 0], np.stack([a[~odd], np.full((~odd).sum(), 10.0)], axis=1))
+    assert np.isnan(ds["vec"].values[odd]).all() and np.isnan(ds["sum"].values[odd]).all()
+    assert "other" not in ds
+    errors = {f["params"]["a"]: f["error"] for f in json.loads(ds.attrs["failures"])}
+    assert set(errors) == {2.0, 3.0}
+    assert errors[2.0] == ("outputs differ from the other points': 'vec' has dims ('vec_dim0',) and shape (3,), "
+                           "the others ('vec_dim0',) and (2,)")
+    assert errors[3.0] == ("outputs differ from the other points': names ['other', 'sum'], the others ['sum', 'vec']")
+
+
+def test_a_point_with_other_coordinates_is_recorded_as_failed():
+    """Saved at other times, a point's curve would be labelled with the others' times."""
+    def fn(a):
+        t = np.array([0.0, 1.0]) if a != 2.0 else np.array([0.0, 0.5])
+        return {"msd": (("t",), a * t, {"t": t})}
+
+    ds = memdiff.sweep(fn, {"a": [1.0, 2.0, 3.0]})
+    np.testing.assert_array_equal(ds["failed"].values, [False, True, False])
+    np.testing.assert_array_equal(ds["msd"].values[[0, 2]], [[0.0, 1.0], [0.0, 3.0]])
+    (failure,) = json.loads(ds.attrs["failures"])
+    assert failure["error"] == "outputs differ from the other points': coordinate 't' of 'msd' differs"
