@@ -223,12 +223,12 @@ def test_a_soe_too_large_to_build_is_refused_with_its_size():
 
 def test_the_largest_supported_soe_fits_its_node_limit():
     """1 - alpha = 1e-5 at the smallest tol and the widest range: 1.84e7 nodes, under the limit."""
-    from memdiff.quadrature.soe import trapezoid_nodes
+    from memdiff.quadrature.soe import SOE_MAX_RANGE, trapezoid_nodes
 
-    assert trapezoid_nodes(1 - 1e-5, 1e-16, 1.0, SOE_MIN_TOL) <= SOE_MAX_NODES
+    assert trapezoid_nodes(1 - 1e-5, 1.0 / SOE_MAX_RANGE, 1.0, SOE_MIN_TOL) <= SOE_MAX_NODES
 
 
-def test_a_soe_range_beyond_1e16_is_refused():
-    """t_final / dt = 1e30 took 28-300 s to build."""
-    _refused(lambda: soe_approximation(0.5, 1e-30, 1.0),
-             r"^dt must be >= t_final / 1e\+16 = 1e-16 for a sum of exponentials, got 1e-30")
+def test_a_soe_range_beyond_1e100_is_refused():
+    """Its build takes minutes (10-48 s at 1e100); graded grids of supported runs span 1e18 and more."""
+    _refused(lambda: soe_approximation(0.5, 1e-120, 1.0),
+             r"^dt must be >= t_final / 1e\+100 = 1e-100 for a sum of exponentials, got 1e-120")

@@ -38,10 +38,13 @@ _CHECK_POINTS = 8000
 #: 3e-15 .. 1e-14 for alpha = 0.1 .. 0.99999 and t_final/dt = 1e2 .. 1e9, 0.1 .. 11 s), and not less:
 #: tol = 1e-15 searched for 107 s before failing, 1e-30 did not finish in 580 s. Refused below it.
 SOE_MIN_TOL = 1e-14
-#: The widest range t_final / dt: the build took 7 s at 1e16 and 28-300 s at 1e30. Refused above it.
-SOE_MAX_RANGE = 1e16
+#: The widest range t_final / dt. The sum's terms grow like log(t_final/dt) and its build with their
+#: square: measured (one BLAS thread) 1.4 s at 1e30, 4-14 s at 1e60, 10 s (tol 1e-10) to 48 s (1e-14)
+#: at 1e100, minutes beyond. Graded grids reach far: 4000 steps graded with r = 5 span 1e18, with
+#: r = (2 - alpha)/alpha = 27 (alpha = 0.07) 1e97. Refused above it.
+SOE_MAX_RANGE = 1e100
 #: The most trapezoid nodes the sum may start from (several arrays of 8 bytes a node before
-#: compression): 1 - alpha = SOE_MIN_ALPHA needs at most 1.84e7 (tol = 1e-14, range 1e16; 2.8 s).
+#: compression): 1 - alpha = SOE_MIN_ALPHA needs at most 1.84e7 (tol = 1e-14, range 1e100; 2.8 s).
 SOE_MAX_NODES = 2 * 10**7
 #: The smallest power-law alpha of scheme ``"soe"`` (its sum is of t^(-alpha), whose trapezoid rule
 #: needs ~1/alpha nodes): measured build time 2.8 s at alpha = 1e-5, 17 s at 3e-6, 34 s at 1e-6,
@@ -157,7 +160,8 @@ def check_soe_size(alpha: float, dt: float, t_final: float, tol: float) -> None:
                          f"{SOE_MIN_TOL:g} <= tol < 1")
     if t_final / dt > SOE_MAX_RANGE:
         raise ValueError(f"dt must be >= t_final / {SOE_MAX_RANGE:g} = {t_final / SOE_MAX_RANGE:g} for a sum of "
-                         f"exponentials, got {dt!r} (t_final / dt = {t_final / dt:.3g}; 1e30 took 28-300 s to build); "
+                         f"exponentials, got {dt!r} (t_final / dt = {t_final / dt:.3g}; the build takes 10-48 s at 1e100 and minutes "
+                         "beyond); "
                          "use a larger smallest step or a milder grading")
     nodes = trapezoid_nodes(alpha, dt, t_final, tol)
     if nodes > SOE_MAX_NODES:
@@ -189,7 +193,7 @@ def soe_approximation(alpha, dt, t_final, tol=1e-10) -> SOEApproximation:
     ------
     ValueError
         Before anything is built, for a sum that cannot be met or would take minutes or
-        gigabytes (:func:`check_soe_size`): tol < 1e-14, t_final / dt > 1e16, more than 2e7
+        gigabytes (:func:`check_soe_size`): tol < 1e-14, t_final / dt > 1e100, more than 2e7
         trapezoid nodes (1 - alpha below about 1e-5).
     """
     # validated here, built (and cached: sweeps reuse the same grids) below
