@@ -15,9 +15,15 @@ from .timegrid import TimeGrid
 __all__ = ["Solution", "TwoSpeciesSolution"]
 
 
-def _moments(z: np.ndarray, c: np.ndarray, dz: float):
-    m = moments(z, c, dz)
+def _moments(z: np.ndarray, c: np.ndarray, dz: float, t: np.ndarray, name: str = "c"):
+    """Mass, centroid and variance per saved time; a time without positive mass warns, naming it."""
+    m = moments(z, c, dz, t=t, name=name)
     return m.mass, m.mean, m.variance
+
+
+def _mass(c: np.ndarray, dz: float) -> np.ndarray:
+    """Σ c Δz per row, as :func:`~memdiff.analysis.moments` sums it (a zero mass is an answer here)."""
+    return c.sum(axis=-1) * dz
 
 
 def _spreading(t: np.ndarray, variance: np.ndarray) -> np.ndarray:
@@ -110,19 +116,20 @@ class Solution:
 
     def mass(self) -> np.ndarray:
         r""":math:`\sum_i c_i\,\Delta z` at each saved time, shape (n_t,)."""
-        return _moments(self.z, self.c, self.grid.dz)[0]
+        return _mass(self.c, self.grid.dz)
 
     def centroid(self) -> np.ndarray:
         r""":math:`\bar z = \sum_i z_i c_i / \sum_i c_i`, shape (n_t,)."""
-        return _moments(self.z, self.c, self.grid.dz)[1]
+        return _moments(self.z, self.c, self.grid.dz, self.t)[1]
 
     def msd(self) -> np.ndarray:
         r"""Mean-squared displacement about the centroid, :math:`\sum_i (z_i-\bar z)^2 c_i/\sum_i c_i`, shape (n_t,).
 
         Cell values are treated as point masses at the centres, so a field
-        uniform in each cell is low by :math:`\Delta z^2/12`.
+        uniform in each cell is low by :math:`\Delta z^2/12`. A saved time whose mass is not
+        positive gives NaN (zero mass) and a ``RuntimeWarning`` naming the first such time.
         """
-        return _moments(self.z, self.c, self.grid.dz)[2]
+        return _moments(self.z, self.c, self.grid.dz, self.t)[2]
 
     def spreading(self) -> np.ndarray:
         r"""The spreading :math:`\sigma^2(t) - \sigma^2(0)`, shape (n_t,): the growth of the variance
@@ -201,14 +208,14 @@ class TwoSpeciesSolution:
 
     def mass(self) -> np.ndarray:
         """Total mass of both species at each saved time (conserved)."""
-        return _moments(self.z, self.total, self.grid.dz)[0]
+        return _mass(self.total, self.grid.dz)
 
     def msd(self, species: str = "cd") -> np.ndarray:
         """MSD about the centroid of ``'cd'``, ``'cnd'`` or ``'total'``."""
         fields = {"cd": self.cd, "cnd": self.cnd, "total": self.total}
         if species not in fields:
             raise ValueError(f"species must be one of 'cd', 'cnd', 'total', got {species!r}")
-        return _moments(self.z, fields[species], self.grid.dz)[2]
+        return _moments(self.z, fields[species], self.grid.dz, self.t, species)[2]
 
     def spreading(self, species: str = "cd") -> np.ndarray:
         r""":math:`\sigma^2(t)-\sigma^2(0)` of ``'cd'``, ``'cnd'`` or ``'total'`` (see :meth:`Solution.spreading`)."""

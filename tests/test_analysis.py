@@ -132,6 +132,42 @@ def test_moments_and_solution_share_code():
         A.moments(np.array([0.0, 1.0, 2.0]), np.ones(4))
 
 
+def test_a_row_without_mass_warns_naming_the_row_and_time():
+    """A zero-mass field gave NaN moments without a word; a negative mass gives numbers that are no
+    distribution's. Each warns once, naming how many rows, the first one and its time, and points
+    at the caller."""
+    import warnings
+
+    z = np.linspace(-1, 1, 5)
+    c = np.array([[0.0] * 5, [1.0, 2.0, 3.0, 2.0, 1.0], [0.0, -1.0, 0.0, 0.0, 0.0]])
+    with pytest.warns(RuntimeWarning, match=r"^c: 2 of 3 rows have no positive mass \(first: row 0, mass 0\); their "
+                                            r"moments are NaN \(zero mass\) or not those of a distribution") as rec:
+        m = A.moments(z, c)
+    assert len(rec) == 1 and rec[0].filename == __file__
+    assert np.isnan(m.variance[0]) and np.isfinite(m.variance[1])
+    with pytest.warns(RuntimeWarning, match=r"^c: 1 of 2 rows have no positive mass \(first: row 1 at t = 0.5, mass -0.5\)"):
+        A.msd(z, c[1:], t=[0.0, 0.5])
+    with pytest.warns(RuntimeWarning, match=r"^c has no positive mass \(mass 0\)"):
+        A.non_gaussian(z, np.zeros(5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        A.moments(z, c[1])  # a positive mass: silent
+    with pytest.raises(ValueError, match=r"^t must have one time per row of c, 3, got 2"):
+        A.moments(z, c, t=[0.0, 1.0])
+
+
+def test_a_solution_whose_field_has_no_mass_warns_with_the_time():
+    sol = memdiff.solve(kernels.Fickian(0.1), memdiff.Grid(10), np.zeros(10), t_final=1.0, dt=0.5)
+    for call in (sol.msd, sol.spreading, sol.centroid):
+        with pytest.warns(RuntimeWarning, match=r"^c: 3 of 3 rows have no positive mass \(first: row 0 at t = 0, mass 0\)") as rec:
+            assert np.isnan(call()).all()
+        assert rec[0].filename == __file__
+    two = memdiff.TwoSpeciesSolution(t=sol.t, z=sol.z, cd=sol.c + 1.0, cnd=sol.c, D=1.0, k=1.0, beta=1.0, dt=0.5,
+                                     n_steps=2, wall_time=0.0, grid=sol.grid)
+    with pytest.warns(RuntimeWarning, match=r"^cnd: 3 of 3 rows have no positive mass"):
+        two.msd("cnd")
+
+
 def test_closed_forms_limits():
     t = np.logspace(-6, 6, 50)
     D, k, beta = 1.3, 4.0, 0.5
