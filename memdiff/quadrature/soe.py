@@ -235,7 +235,16 @@ def _thin_slow_tail(s: np.ndarray, w: np.ndarray, t_final: float):
 
 @lru_cache(maxsize=64)
 def _build(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximation:
-    """Build the SOE (cached); see :func:`soe_approximation`."""
+    """Build the SOE (cached); see :func:`soe_approximation`. BLAS runs on one thread (threadpoolctl):
+    the compression's many small least-squares solves were up to 30x slower threaded on a loaded
+    2-core machine, and one thread makes the sum the same in every process."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _build_on_one_thread(alpha, dt, t_final, tol)
+
+
+def _build_on_one_thread(alpha: float, dt: float, t_final: float, tol: float) -> SOEApproximation:
     s, w = _trapezoid_sum(alpha, dt, t_final, 0.1 * tol)
     thin = _compress(alpha, dt, t_final, tol, *_thin_slow_tail(s, w, t_final))
     if thin is not None:
