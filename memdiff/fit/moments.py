@@ -329,9 +329,9 @@ def _bootstrap(fit, mod, forward, moments, sel, y, diagonal, n_bootstrap, seed):
     """The bootstrap over grains of the fit's chi2 (module docstring). Each resample's deviation
     from the data, delta = y* - y, stands for the data's deviation from the truth; the refit is
     linearised (chi2* = |e|^2 - |Q^T e|^2 with e the whitened delta and Q spanning the whitened
-    Jacobian), and with ``weights=None`` each resample is whitened by its own covariance (the
-    studentised bootstrap: the noise of the estimated covariance, large for alpha2, whose variance
-    involves <d^8>, is in the null distribution), else by the fixed ``weights``."""
+    Jacobian). Each resample is whitened by its own errors (the studentised bootstrap: the noise of
+    the estimated errors, large for alpha2, whose variance involves <d^8>, is in the null law): its
+    standard errors with ``diagonal``, else its full covariance."""
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % 2**63)
     deltas, scales, whiten = _resamples(moments, sel, y, not diagonal, n_bootstrap, seed)
