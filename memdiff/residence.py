@@ -92,23 +92,34 @@ def _log(z: np.ndarray) -> np.ndarray:
     return _complex(np.log(np.abs(z)), np.arctan2(z.imag, z.real))
 
 
-def _one_minus_exp_over(z: np.ndarray) -> np.ndarray:
+def _one_minus_exp_over(z: np.ndarray, e: np.ndarray | None = None) -> np.ndarray:
     r""":math:`h(z) = (1 - e^{-z})/z` (complex z), h(0) = 1: a series for :math:`|z| < 10^{-4}`,
-    :math:`-\operatorname{expm1}(-z)/z` otherwise (no cancellation anywhere)."""
-    out = np.empty(z.shape, dtype=complex)
-    small = np.abs(z) < 1e-4
-    zs = z[small]
-    out[small] = 1.0 - zs / 2.0 * (1.0 - zs / 3.0 * (1.0 - zs / 4.0 * (1.0 - zs / 5.0)))
-    zb = z[~small]
+    :math:`-\operatorname{expm1}(-z)/z` otherwise (no cancellation anywhere). ``e``, when given, is
+    :math:`e^{-z}` already computed (the Gauss sums need both: one exponential per node, not two)."""
     with np.errstate(over="ignore", invalid="ignore"):
+        if e is None:
+            e = np.exp(-z)
         # 1 - e^{-z} directly where it does not cancel (|e^{-z} - 1| >= 1/2: most points of a Gauss
         # sum at large |s|), the careful expm1 form only where it would: the same accuracy, half the cost
-        d = 1.0 - np.exp(-zb)
+        d = 1.0 - e
         near = ~(np.abs(d) >= 0.5)
         if np.any(near):
-            d[near] = -_expm1(-zb[near])
-        out[~small] = d / zb
-    return out
+            d[near] = -_expm1(-z[near])
+            small = np.abs(z) < 1e-4
+            out = d / np.where(small, 1.0, z)
+            zs = z[small]
+            out[small] = 1.0 - zs / 2.0 * (1.0 - zs / 3.0 * (1.0 - zs / 4.0 * (1.0 - zs / 5.0)))
+            return out
+        return d / z
+
+
+def _gauss_pair(s: np.ndarray, T: np.ndarray, w: np.ndarray):
+    r"""The Gauss sums :math:`\sum_j w_j (1 - e^{-sT_j})/s` and :math:`\sum_j w_j e^{-sT_j}` for each s,
+    with one exponential per (s, node)."""
+    z = np.outer(s, T)
+    with np.errstate(over="ignore", invalid="ignore"):
+        e = np.exp(-z)
+        return (_one_minus_exp_over(z, e) * T) @ w, e @ w
 
 
 def _pow1p_minus1_over(z: np.ndarray, a: float) -> np.ndarray:
@@ -1322,10 +1333,7 @@ class TumblerBed(ResidenceLaw):
         base = np.all(splits == 1, axis=1)
         if np.any(base):
             T, w = self._base
-            z = np.outer(s[base], T)
-            phi[base] = (_one_minus_exp_over(z.ravel()).reshape(z.shape) * T) @ w
-            with np.errstate(over="ignore", invalid="ignore"):
-                psi[base] = np.exp(-z) @ w
+            phi[base], psi[base] = _gauss_pair(s[base], T, w)
         rest = np.flatnonzero(~base)
         if rest.size:
             # the points that share a subdivision share its rule: one matrix product per rule
@@ -1334,11 +1342,7 @@ class TumblerBed(ResidenceLaw):
             for j, row in enumerate(rows):
                 idx = rest[np.ravel(which) == j]
                 th, w = self._rule(row)
-                T = self._T(th)
-                z = np.outer(s[idx], T)
-                phi[idx] = (_one_minus_exp_over(z.ravel()).reshape(z.shape) * T) @ w
-                with np.errstate(over="ignore", invalid="ignore"):
-                    psi[idx] = np.exp(-z) @ w
+                phi[idx], psi[idx] = _gauss_pair(s[idx], self._T(th), w)
         return phi, psi
 
     def _taylor(self, th0: float, n: int):
