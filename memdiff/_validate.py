@@ -26,6 +26,7 @@ __all__ = [
     "boolean",
     "nonnegative_times",
     "existing_folder",
+    "writable_file",
 ]
 
 
@@ -151,6 +152,34 @@ def existing_folder(name: str, path):
     if not folder.is_dir():
         raise ValueError(f"{name}: the folder {str(folder)!r} does not exist")
     return folder
+
+
+def writable_file(name: str, path) -> Path:
+    """``path`` as a :class:`pathlib.Path` after checking, before any work, that a file can be
+    written there: its folder exists (:func:`existing_folder`; for a symbolic link, the folder
+    of the file it points to, where the write goes), ``path`` is not a directory, and a file
+    can be created in that folder (tried: permission bits do not tell for root, read-only
+    mounts or full quotas). A ValueError naming ``name`` otherwise.
+
+    >>> writable_file("out", "/")
+    Traceback (most recent call last):
+    ...
+    ValueError: out: '/' is a directory; give a file name
+    """
+    import os
+    import tempfile
+
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{name}: {str(path)!r} is a directory; give a file name")
+    folder = existing_folder(name, os.path.realpath(path) if path.is_symlink() else path)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".memdiff-write-test.", dir=folder)
+    except OSError as exc:
+        raise ValueError(f"{name}: cannot write a file in the folder {str(folder)!r} ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return path
 
 
 def registrable(what: str, cls, base: type, base_name: str) -> str:

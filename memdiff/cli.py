@@ -154,13 +154,18 @@ def _option(name: str) -> str:
     return f"--{name.replace('_', '-')}"
 
 
-def _check_out(out: Path) -> None:
-    """Up front, not after the solve: the folder exists and ``out`` is not a directory."""
-    if out.is_dir():
-        raise ValueError(f"--out: {str(out)!r} is a directory; give a file name")
+def _check_out(out: Path, checkpoint: Path | None = None) -> None:
+    """Up front, not after the solve: ``out`` (and the ``checkpoint``, when given) can be written
+    (each folder exists and takes a new file, neither is a directory) and they are two files."""
+    import os
+
     from . import _validate
 
-    _validate.existing_folder("--out", out)
+    _validate.writable_file("--out", out)
+    if checkpoint is not None:
+        _validate.writable_file("--checkpoint", checkpoint)
+        if os.path.realpath(out) == os.path.realpath(checkpoint):
+            raise ValueError(f"--checkpoint and --out name the same file {str(out)!r}; the checkpoint needs its own")
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -174,7 +179,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ValueError(f"a new run needs {', '.join(missing)} (or --resume CHECKPOINT to continue a saved one)")
     if args.checkpoint is None and args.checkpoint_every is not None:
         raise ValueError("--checkpoint-every needs --checkpoint (the file to write)")
-    _check_out(args.out)
+    _check_out(args.out, args.checkpoint)
 
     import numpy as np
 
@@ -232,7 +237,7 @@ def _resume(args: argparse.Namespace, progress: bool) -> int:
             raise ValueError(f"the checkpoint {str(args.resume)!r} does not record an output file (it was written by the "
                              "Python API or an older memdiff); give --out")
         out = Path(config["out"])
-    _check_out(out)
+    _check_out(out, args.resume if args.checkpoint is None else args.checkpoint)
     checkpoint = Destination(args.resume if args.checkpoint is None else args.checkpoint, out=out.resolve())
     sol = resume(args.resume, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, progress=progress)
     path = sol.save(out)
