@@ -16,6 +16,13 @@ SPEC = memdiff.SolveSpec(kernel="jeffreys", params=dict(D=1.0), n_cells=40, t_fi
 GRID = {"k": [10.0, 50.0], "beta": [0.1, -1.0, 0.3]}  # beta = -1 is invalid: that point must fail alone
 
 
+def _sweep(*args, **kwargs):
+    """memdiff.sweep over GRID: on this short tumbler all four valid points spread to the walls
+    (wall_time 0.019-0.033) inside the default fit window [0.05, 1], and the sweep says so."""
+    with pytest.warns(RuntimeWarning, match=r"^4 of 6 sweep points fit windows \[0.05, 1\] that reach the walls"):
+        return memdiff.sweep(*args, **kwargs)
+
+
 def _check(ds):
     assert ds["msd"].dims == ("k", "beta", "t") and ds["exponent"].dims == ("k", "beta")
     failed = ds["failed"].values
@@ -27,7 +34,7 @@ def _check(ds):
 
 
 def test_serial_sweep_matches_single_solves():
-    ds = memdiff.sweep(SPEC, GRID)
+    ds = _sweep(SPEC, GRID)
     _check(ds)
     one = SPEC(k=50.0, beta=0.3)
     np.testing.assert_array_equal(ds["msd"].sel(k=50.0, beta=0.3).values, one["msd"][1])
@@ -35,19 +42,19 @@ def test_serial_sweep_matches_single_solves():
 
 
 def test_thread_pool_equals_serial():
-    serial = memdiff.sweep(SPEC, GRID)
+    serial = _sweep(SPEC, GRID)
     with ThreadPoolExecutor(2) as pool:
-        threaded = memdiff.sweep(SPEC, GRID, executor=pool)
+        threaded = _sweep(SPEC, GRID, executor=pool)
     xr.testing.assert_identical(serial, threaded)
 
 
 def test_dask_local_cluster_equals_serial():
     distributed = pytest.importorskip("distributed")
-    serial = memdiff.sweep(SPEC, GRID)
+    serial = _sweep(SPEC, GRID)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
-            on_client = memdiff.sweep(SPEC, GRID, executor=client)
-            on_executor = memdiff.sweep(SPEC, GRID, executor=client.get_executor())
+            on_client = _sweep(SPEC, GRID, executor=client)
+            on_executor = _sweep(SPEC, GRID, executor=client.get_executor())
     _check(on_client)
     xr.testing.assert_identical(serial, on_client)
     xr.testing.assert_identical(serial, on_executor)
