@@ -140,15 +140,17 @@ def test_jeffreys_pulse_spatial_order(T, N):
     assert order > 1.7, (errs, order)  # measured 1.85 (T=0.01), 2.03 (0.1), 2.10 (1)
 
 
-@pytest.mark.parametrize("T,N", [(0.01, 4000), (0.1, 4000), (1.0, 8000)])
-def test_power_law_pulse_spatial_order(T, N):
+# the L1 scheme's direct history is O(N^2): at 8000 steps its SOE form gives the same L1 answer to
+# its tol (1e-10, test_soe_solver_agrees_with_direct_l1) in O(N M), 0.1 s instead of 12 s per grid
+@pytest.mark.parametrize("T,N,scheme", [(0.01, 4000, "l1"), (0.1, 4000, "l1"), (1.0, 8000, "soe")])
+def test_power_law_pulse_spatial_order(T, N, scheme):
     alpha = 0.5
     kernel = kernels.PowerLaw(D_alpha=1.0, alpha=alpha)
     errs, time_errs = [], []
     for n in CELLS:
         grid = memdiff.Grid(int(n))
         c0 = np.where(np.abs(grid.z) < 0.2, 1.0 / 0.4, 0.0)
-        c = memdiff.solve(kernel, grid, c0, t_final=T, dt=T / N, scheme="l1", save_at=[T]).c[-1]
+        c = memdiff.solve(kernel, grid, c0, t_final=T, dt=T / N, scheme=scheme, save_at=[T]).c[-1]
         ref = exact.fractional_pulse(grid.z, T, alpha=alpha, ell=0.2, n_terms=20000)
         errs.append(np.abs(c - ref).sum() * grid.dz)
         time_errs.append(np.abs(c - semi_discrete(c0, int(n), 1.0, T, ml_mode_factor(alpha, 1.0))).sum() * grid.dz)
