@@ -112,13 +112,13 @@ def plot(rate, ns, ws, replicates, path):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="a 2x2 map with 3 replicates (seconds)")
+    ap.add_argument("--quick", action="store_true", help="a 2x2 map with 2 replicates (seconds: the plumbing, not the rates)")
     ap.add_argument("--replicates", type=int, default=40)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--out", type=Path, default=ROOT / "experiments" / "output" / "identifiability")
     args = ap.parse_args(argv)
     if args.quick:
-        ns, ws, R = [100, 1000], [1.0, 3.0], 3
+        ns, ws, R = [100, 1000], [1.0, 3.0], 2
     else:
         ns, ws, R = [100, 300, 1000, 3000, 10000], [0.5, 1.0, 2.0, 3.0, 4.0], args.replicates
     t0 = time.perf_counter()
