@@ -1,4 +1,6 @@
-"""The memdiff command line, run as a user would (in a subprocess)."""
+"""The memdiff command line, run as a user would: in a subprocess (``run``) for the entry point,
+end-to-end runs, signals and imports; in this process (``run_here``, the same ``cli.main`` the
+entry point calls) for batteries of outputs and messages on files made once."""
 
 from __future__ import annotations
 
@@ -319,7 +321,7 @@ def fickian_file(tmp_path_factory):
 
 def test_msd_prints_msd_spreading_and_its_local_exponent(fickian_file):
     sol = memdiff.load(fickian_file)
-    r = run("msd", str(fickian_file), "--fit", "0.002", "0.01")
+    r = run_here("msd", str(fickian_file), "--fit", "0.002", "0.01")
     assert r.returncode == 0 and r.stderr == "", r.stderr
     lines = r.stdout.splitlines()
     assert lines[1].split() == ["t", "msd", "spreading", "local", "exponent"]
@@ -331,14 +333,14 @@ def test_msd_prints_msd_spreading_and_its_local_exponent(fickian_file):
     assert lines[-1] == (f"fit of the spreading over [0.002, 0.01]: spreading ~ t^gamma, gamma = {fit.exponent:.4f} +- "
                          f"{fit.stderr:.4f}, prefactor {fit.prefactor:.6g}, {fit.n_points} points")
     assert abs(fit.exponent - 1.0) < 0.02
-    r = run("msd", str(fickian_file), "--fit", "0.002", "0.01", "--quantity", "msd")
+    r = run_here("msd", str(fickian_file), "--fit", "0.002", "0.01", "--quantity", "msd")
     assert r.returncode == 0 and r.stderr == ""
     assert r.stdout.splitlines()[-1].startswith("fit of the msd over [0.002, 0.01]: msd ~ t^gamma, gamma = ")
     assert float(r.stdout.split("gamma = ")[-1].split()[0]) < 0.9  # the band's own variance flattens the raw MSD
 
 
 def test_msd_csv_loads_with_numpy_csv_and_pandas(fickian_file, tmp_path):
-    r = run("msd", str(fickian_file), "--csv", "--fit", "0.002", "0.01")
+    r = run_here("msd", str(fickian_file), "--csv", "--fit", "0.002", "0.01")
     assert r.returncode == 0, r.stderr
     path = tmp_path / "msd.csv"
     path.write_text(r.stdout)
@@ -369,14 +371,14 @@ def test_msd_csv_loads_with_numpy_csv_and_pandas(fickian_file, tmp_path):
                            "(31 saved from 0 to 0.2)"),
 ])
 def test_msd_fit_window_is_checked_before_anything_is_printed(fickian_file, window, message):
-    r = run("msd", str(fickian_file), "--fit", *window)
+    r = run_here("msd", str(fickian_file), "--fit", *window)
     assert _one_error_line(r) == f"memdiff msd: error: {message}"
     assert r.stdout == ""
 
 
 def test_msd_warns_in_one_line_when_the_fit_window_reaches_the_walls(fickian_file):
     for quantity in ("spreading", "msd"):
-        r = run("msd", str(fickian_file), "--fit", "0.01", "0.2", "--quantity", quantity)
+        r = run_here("msd", str(fickian_file), "--fit", "0.01", "0.2", "--quantity", quantity)
         assert r.returncode == 0
         assert r.stderr.count("\n") == 1 and r.stderr.startswith("memdiff msd: warning: the fit window [0.01, 0.2] reaches "
                                                                  "the walls"), r.stderr
@@ -386,7 +388,7 @@ def test_msd_warns_in_one_line_when_the_fit_window_reaches_the_walls(fickian_fil
 def test_msd_needs_the_initial_state(tmp_path):
     path = tmp_path / "late.nc"
     memdiff.solve(kernels.Fickian(1.0), memdiff.Grid(20), np.ones(20), t_final=0.1, dt=0.01, save_at=[0.05, 0.1]).save(path)
-    assert _one_error_line(run("msd", str(path))) == (f"memdiff msd: error: '{path}': the spreading needs the state at "
+    assert _one_error_line(run_here("msd", str(path))) == (f"memdiff msd: error: '{path}': the spreading needs the state at "
                                                       "t = 0, and the first saved time is 0.05")
 
 
@@ -477,13 +479,13 @@ def test_solve_says_which_scheme_ran(tmp_path):
             "--n-cells", "10", "--out", str(out), "--no-progress")
     from memdiff.quadrature import SOE_ABOVE_STEPS
 
-    r = run(*args, "--n-steps", str(SOE_ABOVE_STEPS + 1), "--n-saves", "3")
+    r = run_here(*args, "--n-steps", str(SOE_ABOVE_STEPS + 1), "--n-saves", "3")
     assert r.returncode == 0, r.stderr
     assert re.fullmatch(rf"{re.escape(str(out))}: 3 saved times, {SOE_ABOVE_STEPS + 1} steps, scheme soe \(automatic choice\), "
                         r"[\d.]+ s\n", r.stdout)
     assert memdiff.load(out).scheme == "soe"
-    assert "scheme soe" in run("info", str(out)).stdout
-    r = run(*args, "--n-steps", "20", "--scheme", "l1")
+    assert "scheme soe" in run_here("info", str(out)).stdout
+    r = run_here(*args, "--n-steps", "20", "--scheme", "l1")
     assert r.returncode == 0 and ", scheme l1, " in r.stdout
 
 
