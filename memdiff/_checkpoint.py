@@ -24,15 +24,21 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy
 
 from . import _validate
 from ._filecheck import Archive, Fields, quote
-from ._files import atomic_write
+from ._files import atomic_write, write_target
 from .grid import Grid
+from .quadrature.soe import SOE_MAX_NODES, SOE_MAX_RANGE, SOE_MIN_ALPHA, SOE_MIN_TOL, trapezoid_nodes
 from .timegrid import MAX_STEPS, TimeGrid
 
 FORMAT = "memdiff-checkpoint-1"
 DEFAULT_SECONDS = 60.0
+#: the longest config (JSON text) a checkpoint may hold: a reader refuses a longer one from its
+#: header, before reading or parsing it, and a :class:`Writer` refuses to write one. It holds the
+#: longest kernel_params a solution file may (10,000 characters), a path of 4096 bytes and the rest.
+MAX_CONFIG_CHARS = 20_000
 
 
 #: entries a caller may add to a checkpoint's configuration (see :class:`Destination`)
@@ -64,13 +70,14 @@ class Writer:
     :class:`Destination`) every ``every`` steps (int) or seconds (float)."""
 
     def __init__(self, path, every, run, saves):
-        from .kernels import name_of
+        from .kernels.registry import name_of, stored_params
 
         extra = path.extra if isinstance(path, Destination) else {}
         self.path = Path(path)
         folder = self.path.parent if str(self.path.parent) else Path(".")
         if not folder.is_dir():
             raise ValueError(f"checkpoint: the folder {str(folder)!r} does not exist")
+        write_target(self.path, "checkpoint")  # a symbolic link into a missing folder: refused before the run
         if every is None:
             every = DEFAULT_SECONDS
         if isinstance(every, bool) or not isinstance(every, (int, float, np.integer, np.floating)):
@@ -83,7 +90,7 @@ class Writer:
         self.config = {
             "format": FORMAT,
             "kernel": name_of(run.kernel),
-            "kernel_params": {k: float(v) for k, v in run.kernel.params.items()},
+            "kernel_params": stored_params(run.kernel, "checkpoint"),  # each keeps its type: 3 stays an int
             "scheme": run.name,
             "tol": run.settings.get("tol"),
             "n_cells": run.grid.n_cells,
@@ -93,6 +100,10 @@ class Writer:
             "every_seconds": self.every_seconds,
             **extra,
         }
+        size = len(json.dumps(self.config))
+        if size > MAX_CONFIG_CHARS:
+            raise ValueError(f"checkpoint: its config would be {size} characters, above the {MAX_CONFIG_CHARS} a checkpoint "
+                             "may hold (resume refuses a longer one): a shorter out path, or fewer kernel parameters")
         self._last = time.perf_counter()
         self.n_written = 0
 
@@ -134,14 +145,10 @@ class Writer:
 #: the config entries every checkpoint has, besides the optional :data:`EXTRA_ENTRIES`
 CONFIG_ENTRIES = ("format", "kernel", "kernel_params", "scheme", "tol", "n_cells", "L", "grading",
                   "every_steps", "every_seconds")
-#: the smallest SOE tolerance a checkpoint may ask for: below it the sum cannot be built
-#: (``soe_approximation`` says "use tol >= 1e-14"; at 1e-15 it searched for over 300 s)
-SOE_MIN_TOL = 1e-14
-#: the largest t_final / (smallest step) of an ``soe`` checkpoint: rebuilding its sum of
-#: exponentials took 7 s at 1e16 and 28-300 s at 1e30 (2-core machine)
-SOE_MAX_RANGE = 1e16
-#: the most trapezoid nodes the SOE may start from (8 bytes each, before compression)
-SOE_MAX_NODES = 10**7
+# An ``soe`` checkpoint's sum of exponentials is rebuilt from its alpha, tol and step times under
+# the limits ``solve`` applies (memdiff.quadrature.soe: SOE_MIN_TOL, SOE_MAX_RANGE, SOE_MAX_NODES,
+# SOE_MIN_ALPHA), so that every run solve accepts can be checkpointed and resumed; the checkpoint
+# had stricter ones of its own (range 1e16, 1e7 nodes), and refused to resume runs solve had run.
 
 
 @dataclass(frozen=True)
@@ -182,11 +189,11 @@ def _config(path, archive: Archive, f: Fields) -> dict:
     """The ``config`` member: JSON text of a table with the format entry, then :func:`_check_config`."""
     if "config" not in archive.headers:
         raise ValueError(f"{str(path)!r} is not a readable memdiff checkpoint (no config entry)")
-    text = archive.read("config", "U", 0)[()]
-    try:
-        config = json.loads(text)
-    except (ValueError, RecursionError):
-        f.fail("config", "a JSON table of the run's configuration", text)
+    rule = "a JSON table of the run's configuration"
+    dtype = archive.headers["config"][0]
+    if dtype.kind == "U" and dtype.itemsize // 4 > MAX_CONFIG_CHARS:  # from its header: before it is read or parsed
+        raise f.error("config", f"{rule}, of at most {MAX_CONFIG_CHARS} characters", f"{dtype.itemsize // 4} characters")
+    config = f.json("config", str(archive.read("config", "U", 0)[()]), rule, max_chars=MAX_CONFIG_CHARS)
     if not isinstance(config, dict) or config.get("format") != FORMAT:
         raise ValueError(f"{str(path)!r} is not a memdiff checkpoint (no {FORMAT!r} format entry)")
     return _check_config(f, config, archive)
@@ -266,22 +273,23 @@ def _state_shapes(f: Fields, cfg: dict, tg: TimeGrid) -> dict:
 
 
 def _check_soe_size(f: Fields, cfg: dict, tg: TimeGrid, tol: float) -> None:
-    """Refuse a sum of exponentials that would take minutes or gigabytes to rebuild."""
+    """Refuse, naming the field, a sum of exponentials that ``solve`` would refuse to build
+    (:func:`memdiff.quadrature.soe.check_soe_size`, :func:`memdiff.schemes._checks.check_soe_alpha`):
+    the same conditions and limits (tol itself is checked with the config)."""
     alpha = cfg["_kernel"].riemann_liouville.alpha
+    if alpha < SOE_MIN_ALPHA:
+        raise f.error("config.kernel_params", f"an alpha >= {SOE_MIN_ALPHA:g} for scheme 'soe' (its sum of exponentials "
+                      "needs ~1/alpha nodes)", f"alpha = {alpha!r}")
+    if tg.n_steps < 2:
+        return
     dt = float(tg.steps.min())
-    if tg.n_steps >= 2:
-        if tg.t_final / dt > SOE_MAX_RANGE:
-            raise f.error("t", f"step times whose t_final / smallest step is at most {SOE_MAX_RANGE:g} for scheme 'soe'",
-                          f"{tg.t_final / dt:.3g}")
-        # the trapezoid rule of quadrature.soe._trapezoid_sum, before compression: its lower tail
-        # reaches down to log(tol)/alpha, so a tiny alpha asks for billions of nodes
-        t01 = 0.1 * tol
-        x_min = (math.log(t01) + math.log(alpha) - 2.3) / alpha - math.log(tg.t_final)
-        x_max = math.log((math.log(1.0 / t01) + 5.0) / dt)
-        nodes = (x_max - x_min) * (math.log(1.0 / t01) + 3.0) / math.pi**2
-        if nodes > SOE_MAX_NODES:
-            raise f.error("config.kernel_params", f"an alpha whose sum of exponentials starts from at most {SOE_MAX_NODES:.0e} "
-                          f"nodes (scheme 'soe', tol = {tol:g})", f"alpha = {alpha!r}: {nodes:.3g} nodes")
+    if tg.t_final / dt > SOE_MAX_RANGE:
+        raise f.error("t", f"step times whose t_final / smallest step is at most {SOE_MAX_RANGE:g} for scheme 'soe'",
+                      f"{tg.t_final / dt:.3g}")
+    nodes = trapezoid_nodes(1.0 - alpha, dt, tg.t_final, tol)
+    if nodes > SOE_MAX_NODES:
+        raise f.error("config.kernel_params", f"an alpha whose sum of exponentials starts from at most {SOE_MAX_NODES:.0e} "
+                      f"nodes (scheme 'soe', tol = {tol:g})", f"alpha = {alpha!r}: {nodes:.3g} nodes")
 
 
 def read_config(path) -> dict:
@@ -293,14 +301,19 @@ def read_config(path) -> dict:
     return {k: v for k, v in cfg.items() if not k.startswith("_")}
 
 
-def read(path) -> Saved:
-    """The checkpoint at ``path``, every field checked against the others (see :class:`Saved`)."""
+def read(path, *, check=None) -> Saved:
+    """The checkpoint at ``path``, every field checked against the others (see :class:`Saved`).
+
+    ``check(config, time_grid, saves, nbytes)``, if given, is called once the config, the step times,
+    the save steps and the step counter are read and checked, and every state array's header, but
+    before any state array or the snapshots are read: ``nbytes`` is what those take (the
+    :class:`Saved` holds them). :func:`memdiff.resume` checks its memory there."""
     archive, f, cfg = _open(path)
     with archive:
-        return _read(archive, f, cfg)
+        return _read(archive, f, cfg, check)
 
 
-def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
+def _read(archive: Archive, f: Fields, cfg: dict, check=None) -> Saved:
 
     t = f.step_times("t", archive.read("t", np.float64, 1), max_steps=MAX_STEPS)
     tg = TimeGrid(t, grading=float(cfg["grading"]))
@@ -315,8 +328,6 @@ def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
         raise f.error(name, "present", "no such field")
     for name, shape in shapes.items():  # every header before any data: sizes agree before allocating
         f.shape(f"state_{name}", archive.headers[f"state_{name}"][1], shape)
-    state = {name: f.array(f"state_{name}", archive.read(f"state_{name}", np.float64, len(shape)), shape=shape)
-             for name, shape in shapes.items()}
     saves = archive.read("saves", np.int64, 1)
     if saves.size == 0:
         raise f.error("saves", "at least one step to save", "none")
@@ -326,6 +337,11 @@ def _read(archive: Archive, f: Fields, cfg: dict) -> Saved:
     f.increasing("saves", saves)
     n = f.integer("n", archive.read("n", np.int64, 0), 0, n_steps, hi_text=f"n_steps = {n_steps}")
     done = int(np.count_nonzero(saves <= n))
+    if check is not None:  # what the Saved holds, and the buffer numpy reads a member through (256 KiB)
+        check(cfg, tg, saves.astype(np.int64), 8.0 * (sum(math.prod(shape) for shape in shapes.values())
+                                                     + done * cfg["n_cells"]) + npy.BUFFER_SIZE)
+    state = {name: f.array(f"state_{name}", archive.read(f"state_{name}", np.float64, len(shape)), shape=shape)
+             for name, shape in shapes.items()}
     snaps = archive.read("snapshots", np.float64, 2)
     snaps = f.array("snapshots", snaps, shape=(done, cfg["n_cells"]),
                     rule=f"(number of saves <= n, n_cells) = ({done}, {cfg['n_cells']})")

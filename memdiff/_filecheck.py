@@ -88,29 +88,38 @@ class Fields:
 
     def table(self, name: str, text, *, max_chars: int | None = None) -> dict:
         """A JSON object (``{"name": number, ...}``) given as a string, of at most ``max_chars``
-        characters if given (checked before parsing; nesting too deep for the parser is refused too)."""
+        characters if given (checked before parsing; nesting too deep for the parser is refused too);
+        its values keep their JSON types (:meth:`numbers`)."""
         rule = 'a JSON object of names and finite numbers, e.g. {"D": 1.0}'
+        return self.numbers(name, self.json(name, text, rule, max_chars=max_chars), rule)
+
+    def json(self, name: str, text, rule: str, *, max_chars: int | None = None):
+        """The value of the JSON ``text`` (a str), of at most ``max_chars`` characters if given: the
+        length is checked before parsing, and a text the parser cannot take (malformed, nested too
+        deep) is refused by ``rule``, as is one too long (its length named)."""
         if not isinstance(text, str):
             self.fail(name, rule, text)
         if max_chars is not None and len(text) > max_chars:
             raise self.error(name, f"{rule}, of at most {max_chars} characters", f"{quote(text)} ({len(text)} characters)")
         try:
-            value = json.loads(text)
+            return json.loads(text)
         except (ValueError, RecursionError, MemoryError):
             self.fail(name, rule, text)
-        return self.numbers(name, value, rule)
 
     def numbers(self, name: str, value, rule: str = "a table of names and finite numbers") -> dict:
-        """A dict of str -> finite real number (not bool)."""
+        """A dict of str -> a finite float, an int in int64's range, or a bool, each kept as its type
+        (a kernel's parameters as :func:`memdiff.kernels.registry.stored_params` writes them: JSON
+        tells an int from a float by its point or exponent; files written before stored floats only)."""
+        from .kernels.registry import STORED_INT_RANGE
+
         if not isinstance(value, dict):
             self.fail(name, rule, value)
         out = {}
+        lo, hi = STORED_INT_RANGE
         for key, v in value.items():
-            try:
-                out[key] = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
-            except OverflowError:  # a JSON integer of 400 digits
-                out[key] = math.nan
-            if not math.isfinite(out[key]):
+            if isinstance(v, bool) or (isinstance(v, int) and lo <= v < hi) or (isinstance(v, float) and math.isfinite(v)):
+                out[key] = v
+            else:  # NaN, inf, a JSON integer of 400 digits, a string, a list
                 raise self.error(name, rule, f"{key!r}: {quote(v)}")
         return out
 

@@ -20,7 +20,7 @@ from ._files import atomic_write
 from ._version import __version__
 from .timegrid import TimeGrid
 
-__all__ = ["DIGEST", "ENGINE", "FORMAT", "digest", "save", "to_xarray", "xarray_module"]
+__all__ = ["DIGEST", "ENGINE", "FORMAT", "MAX_PARAMS_CHARS", "digest", "save", "to_xarray", "xarray_module"]
 
 FORMAT = "memdiff-solution-1"
 #: the xarray engine that writes and reads memdiff files (NetCDF 3, no binary dependency)
@@ -29,6 +29,9 @@ ENGINE = "scipy"
 DIGEST = "data_sha256"
 #: the variables a digest covers, in its order
 DIGESTED_VARIABLES = ("c", "t", "z", "step_times")
+#: the longest attribute ``kernel_params`` (a handful of numbers as JSON) may be: :func:`memdiff.load` checks
+#: it before parsing, and :func:`to_xarray` refuses to write a longer one
+MAX_PARAMS_CHARS = 10_000
 #: the attributes a digest covers, in its order: every one :func:`memdiff.load` reads (not the
 #: informative ``memdiff_version``, ``created`` and ``kernel_repr``)
 DIGESTED_ATTRIBUTES = ("memdiff_format", "kernel", "kernel_params", "scheme", "n_cells", "L", "dt", "n_steps",
@@ -64,11 +67,15 @@ def xarray_module():
 
 def to_xarray(sol):
     """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
-    from .kernels import name_of
+    from .kernels.registry import name_of, stored_params
 
     xr = xarray_module()
     kernel = sol.kernel
     name = name_of(kernel)
+    params = json.dumps(stored_params(kernel, "path"))  # each parameter keeps its type: 3 stays an int
+    if len(params) > MAX_PARAMS_CHARS:
+        raise ValueError(f"path: the parameters of kernel {name!r} take {len(params)} characters as JSON, above the "
+                         f"{MAX_PARAMS_CHARS} a memdiff file may hold (memdiff.load refuses a longer kernel_params)")
     tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
     ds = xr.Dataset(
         data_vars={
@@ -84,7 +91,7 @@ def to_xarray(sol):
             "memdiff_version": __version__,
             "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             "kernel": name,
-            "kernel_params": json.dumps({k: float(v) for k, v in kernel.params.items()}),
+            "kernel_params": params,
             "kernel_repr": repr(kernel),
             "scheme": sol.scheme,
             "dt": float(sol.dt),

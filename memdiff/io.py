@@ -16,14 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from ._filecheck import Fields, quote
-from ._netcdf import DIGEST, DIGESTED_VARIABLES, ENGINE, FORMAT, digest, save, to_xarray, xarray_module
+from ._netcdf import (DIGEST, DIGESTED_VARIABLES, ENGINE, FORMAT, MAX_PARAMS_CHARS, digest, save, to_xarray,
+                      xarray_module)
 from .solution import Solution
 from .timegrid import TimeGrid
 
 __all__ = ["to_xarray", "save", "load", "FORMAT", "xarray_module"]
 
-#: the longest attribute ``kernel_params`` (a handful of numbers as JSON) may be, checked before parsing
-MAX_PARAMS_CHARS = 10_000
 #: the first bytes of a NetCDF 3 file (classic, 64-bit offsets, 64-bit data) and of HDF5 (NetCDF 4)
 _NETCDF3 = (b"CDF\x01", b"CDF\x02", b"CDF\x05")
 _HDF5 = b"\x89HDF\r\n\x1a\n"

@@ -185,8 +185,25 @@ def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False, back
     checked first (:func:`memdiff._checkpoint.read`): a file that does not describe a consistent
     run is a ``ValueError`` naming the field, never a crash. The result equals an
     uninterrupted run's bit for bit.
+
+    Before any state array is read or the run rebuilt, its memory is estimated as ``solve``
+    estimates it, plus the checkpoint's state and saved fields (held while the run resumes), and a
+    run above :func:`memdiff.timegrid.memory_limit` is refused with ``solve``'s message, after the path.
     """
-    saved = _checkpoint.read(path)
+
+    def fits(cfg, tg, saves, held):
+        cls = schemes.get(cfg["scheme"])
+        options = {} if cfg["tol"] is None else {"tol": cfg["tol"]}
+        extra = {"checkpoint": (held, "the checkpoint's state and saved fields, held while the run resumes, and a read "
+                                "buffer", "path", "resume it where more memory is free")}
+        try:
+            modes = _memory_modes(cls, cfg["_kernel"], cfg["scheme"], tg, tg.t_final, tg.n_steps, options)
+            _check_memory(cls, cfg["_kernel"], cfg["n_cells"], tg.n_steps, saves, modes,
+                          time_arg="dt" if tg.is_uniform else "time_grid", extra=extra)
+        except ValueError as exc:
+            raise ValueError(f"{str(path)!r}: {exc}") from None
+
+    saved = _checkpoint.read(path, check=fits)
     cfg = saved.config
     cls = schemes.get(cfg["scheme"])
     options = {} if cfg["tol"] is None else {"tol": cfg["tol"]}
@@ -202,8 +219,9 @@ def resume(path, *, checkpoint=None, checkpoint_every=None, progress=False, back
             run.load_state(saved.state)  # read() derived the same shapes from the same description
         except ValueError:
             raise ValueError(f"{str(path)!r}: the saved state does not fit the rebuilt run") from None
-        # at step 0 the loop saves the initial state itself
-        snapshots = [row.copy() for row in saved.snapshots] if saved.n > 0 else []
+        # at step 0 the loop saves the initial state itself; the rows are views (the loop copies them
+        # into its own array and never writes to them), not copies the estimate above would not count
+        snapshots = list(saved.snapshots) if saved.n > 0 else []
         return run, snapshots, saved.n
 
     run, snapshots, n_start = rebuild()
@@ -262,10 +280,11 @@ def _memory_modes(cls, kernel, scheme, tg, t_final: float, n_steps: int, options
     return 0
 
 
-def _check_memory(cls, kernel, n_cells: int, n_steps: int, save_at, modes: int, time_arg: str) -> None:
+def _check_memory(cls, kernel, n_cells: int, n_steps: int, save_at, modes: int, time_arg: str, extra=None) -> None:
     """Refuse a run whose arrays cannot fit in :func:`memdiff.timegrid.memory_limit`, with the estimate
     by part and the argument behind the largest: saved fields (``save_at``), step times (``dt`` or
-    ``time_grid``), a direct history (``scheme``), working fields (``grid``)."""
+    ``time_grid``), a direct history (``scheme``), working fields (``grid``); ``extra`` adds parts
+    (name: (bytes, what they are, argument, the way out); :func:`resume`: the checkpoint's arrays)."""
     n_saves = min(n_steps + 1, integrator.MAX_DEFAULT_SAVES if save_at is None else max(int(np.size(save_at)), 1))
     direct = issubclass(cls, (DirectScheme, schemes.L1Scheme))
     steps = 8.0 * (n_steps + 1)
@@ -282,6 +301,7 @@ def _check_memory(cls, kernel, n_cells: int, n_steps: int, save_at, modes: int, 
         parts["history"] = (steps * (n_cells - 1), f"the direct history of scheme {cls.name!r} (the face gradients of "
                             f"{n_steps + 1} steps on {n_cells} cells)", f"{time_arg}, scheme",
                             f"{faster_than_direct(kernel)}; or use fewer steps or cells")
+    parts.update(extra or {})
     total = sum(p[0] for p in parts.values())
     largest = max(parts, key=lambda k: parts[k][0])
     argument, advice = parts[largest][2], parts[largest][3]

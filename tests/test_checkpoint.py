@@ -378,14 +378,16 @@ def test_checkpoint_members_are_read_header_first(saved, tmp_path):
 
 
 def test_a_soe_checkpoint_that_would_take_minutes_to_rebuild_is_refused(saved, tmp_path):
-    """The sum of exponentials is rebuilt from the file's alpha, tol and step times: each is bounded
-    so that the rebuild cannot allocate gigabytes or search for minutes (tol = 1e-15 searched for
-    over 300 s; t_final / smallest step = 1e30 took 28-300 s; alpha = 1e-9 asks for 1e10 nodes)."""
-    _refused(_changed(saved, tmp_path, "soe", entries=dict(kernel_params={"D_alpha": 1.0, "alpha": 1e-9})),
-             r"'config.kernel_params': must be an alpha whose sum of exponentials starts from at most 1e\+07 nodes "
-             r"\(scheme 'soe', tol = 1e-10\), got alpha = 1e-09: [\d.e+]+ nodes$")
-    _refused(_changed(saved, tmp_path, "soe", t=np.r_[0.0, 1e-20, np.linspace(0.02, 0.1, 9)]),
-             r"'t': must be step times whose t_final / smallest step is at most 1e\+16 for scheme 'soe', got 1e\+19$")
+    """The sum of exponentials is rebuilt from the file's alpha, tol and step times: each is bounded,
+    by solve's own limits (memdiff.quadrature.soe), so that the rebuild cannot allocate gigabytes or
+    search for minutes (tol = 1e-15 searched for 107 s; alpha = 1e-6 took 34 s, 1e-9 asks for 1e10 nodes;
+    t_final / smallest step beyond 1e100 takes minutes)."""
+    for alpha in (1e-9, 9.9e-6):
+        _refused(_changed(saved, tmp_path, "soe", entries=dict(kernel_params={"D_alpha": 1.0, "alpha": alpha})),
+                 r"'config.kernel_params': must be an alpha >= 1e-05 for scheme 'soe' \(its sum of exponentials needs "
+                 rf"~1/alpha nodes\), got alpha = {alpha!r}$")
+    _refused(_changed(saved, tmp_path, "soe", t=np.r_[0.0, 1e-120, np.linspace(0.02, 0.1, 9)]),
+             r"'t': must be step times whose t_final / smallest step is at most 1e\+100 for scheme 'soe', got 1e\+119$")
 
 
 def test_a_run_that_cannot_be_rebuilt_is_refused_by_its_fields(saved, tmp_path, monkeypatch):

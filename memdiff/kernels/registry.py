@@ -4,11 +4,16 @@ kernels discovered from the entry-point group ``memdiff.kernels``."""
 from __future__ import annotations
 
 import inspect
+import math
+import numbers
 from importlib.metadata import entry_points
+
+import numpy as np
 
 from .base import MemoryKernel
 
-__all__ = ["register", "unregister", "get", "get_class", "available", "name_of", "parameter_names", "ENTRY_POINT_GROUP"]
+__all__ = ["register", "unregister", "get", "get_class", "available", "name_of", "parameter_names", "stored_params",
+           "ENTRY_POINT_GROUP"]
 
 ENTRY_POINT_GROUP = "memdiff.kernels"
 _REGISTRY: dict[str, type[MemoryKernel]] = {}
@@ -134,3 +139,40 @@ def name_of(kernel: MemoryKernel) -> str:
         if value is cls:
             return key
     raise ValueError(f"kernel {kernel!r} is not registered: register its class to save or reload it")
+
+
+#: the ints a file stores as a kernel parameter (NumPy's int64, so that a kernel may use them in arrays)
+STORED_INT_RANGE = (-2**63, 2**63)
+
+
+def stored_params(kernel: MemoryKernel, what: str) -> dict:
+    """``kernel.params`` as a file stores them, each keeping its type: a ``bool`` (NumPy's too), an
+    ``int`` (any integral type, NumPy's too, in :data:`STORED_INT_RANGE`) or a finite ``float``
+    (``float`` and NumPy's float64). JSON writes them as ``true``/``false``, an integer and a number
+    with a point or an exponent, and reading gives the same types back, so a kernel that checks its
+    ``n: int`` is re-created as it was given (files written before stored every parameter as a float,
+    and read back so). Anything else is refused here, at write time, naming ``what`` (the argument
+    written: ``"checkpoint"``, ``"path"``), the kernel and the parameter: a ``TypeError`` for another
+    type (a float32 would come back as a float64, a string not at all), a ``ValueError`` for an int out
+    of range or a float that is not finite (no reader takes those)."""
+    from .._filecheck import quote
+
+    name = name_of(kernel)
+    out = {}
+    for key, value in kernel.params.items():
+        where = f"{what}: kernel {name!r} parameter {key!r} = {quote(value)}"
+        if isinstance(value, (bool, np.bool_)):
+            out[key] = bool(value)
+        elif isinstance(value, numbers.Integral):
+            lo, hi = STORED_INT_RANGE
+            if not lo <= int(value) < hi:
+                raise ValueError(f"{where} cannot be stored in a file: an int parameter must be in [-2**63, 2**63)")
+            out[key] = int(value)
+        elif isinstance(value, float):  # np.float64 is one; float32, Fraction, Decimal are not
+            if not math.isfinite(value):
+                raise ValueError(f"{where} cannot be stored in a file: a float parameter must be finite")
+            out[key] = float(value)
+        else:
+            raise TypeError(f"{where} ({type(value).__name__}) cannot be stored in a file: memdiff files keep int, float "
+                            "and bool parameters, each read back as its type")
+    return out
