@@ -20,7 +20,8 @@ from ._files import atomic_write
 from ._version import __version__
 from .timegrid import TimeGrid
 
-__all__ = ["DIGEST", "ENGINE", "FORMAT", "MAX_PARAMS_CHARS", "digest", "save", "to_xarray", "xarray_module"]
+__all__ = ["DIGEST", "ENGINE", "FORMAT", "MAX_PARAMS_CHARS", "contents", "digest", "read_netcdf3", "save", "to_xarray",
+           "write_netcdf3", "xarray_module"]
 
 FORMAT = "memdiff-solution-1"
 #: the xarray engine that writes and reads memdiff files (NetCDF 3, no binary dependency)
@@ -65,11 +66,13 @@ def xarray_module():
     return xarray
 
 
-def to_xarray(sol):
-    """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes."""
+def contents(sol) -> tuple[dict, dict]:
+    """``(variables, attrs)`` of the file that holds ``sol``: variables ``name -> (dims, values,
+    attributes)`` for ``c``, ``step_times``, ``t`` and ``z``, and the global attributes (plain
+    Python str, int and float), :data:`DIGEST` last. :func:`to_xarray` and :func:`save` both write
+    exactly these."""
     from .kernels.registry import name_of, stored_params
 
-    xr = xarray_module()
     kernel = sol.kernel
     name = name_of(kernel)
     params = json.dumps(stored_params(kernel, "path"))  # each parameter keeps its type: 3 stays an int
@@ -77,36 +80,94 @@ def to_xarray(sol):
         raise ValueError(f"path: the parameters of kernel {name!r} take {len(params)} characters as JSON, above the "
                          f"{MAX_PARAMS_CHARS} a memdiff file may hold (memdiff.load refuses a longer kernel_params)")
     tg = sol.time_grid if sol.time_grid is not None else TimeGrid(sol.t)
-    ds = xr.Dataset(
-        data_vars={
-            "c": (("t", "z"), sol.c, {"long_name": "concentration (cell values)", "units": "per unit length"}),
-            "step_times": (("step",), tg.t, {"long_name": "all step times of the run", "units": "time"}),
-        },
-        coords={
-            "t": ("t", sol.t, {"long_name": "time", "units": "same as the kernel's"}),
-            "z": ("z", sol.z, {"long_name": "cell centre", "units": "same as the grid's L"}),
-        },
-        attrs={
-            "memdiff_format": FORMAT,
-            "memdiff_version": __version__,
-            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "kernel": name,
-            "kernel_params": params,
-            "kernel_repr": repr(kernel),
-            "scheme": sol.scheme,
-            "dt": float(sol.dt),
-            "n_steps": int(sol.n_steps),
-            "wall_time": float(sol.wall_time),
-            "n_cells": int(sol.grid.n_cells),
-            "L": float(sol.grid.L),
-            "time_grid_uniform": int(tg.is_uniform),
-            "grading": float(tg.grading),
-        },
-    )
+    variables = {
+        "c": (("t", "z"), sol.c, {"long_name": "concentration (cell values)", "units": "per unit length"}),
+        "step_times": (("step",), tg.t, {"long_name": "all step times of the run", "units": "time"}),
+        "t": (("t",), sol.t, {"long_name": "time", "units": "same as the kernel's"}),
+        "z": (("z",), sol.z, {"long_name": "cell centre", "units": "same as the grid's L"}),
+    }
+    attrs = {
+        "memdiff_format": FORMAT,
+        "memdiff_version": __version__,
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "kernel": name,
+        "kernel_params": params,
+        "kernel_repr": repr(kernel),
+        "scheme": sol.scheme,
+        "dt": float(sol.dt),
+        "n_steps": int(sol.n_steps),
+        "wall_time": float(sol.wall_time),
+        "n_cells": int(sol.grid.n_cells),
+        "L": float(sol.grid.L),
+        "time_grid_uniform": int(tg.is_uniform),
+        "grading": float(tg.grading),
+    }
     if sol.tol is not None:
-        ds.attrs["tol"] = float(sol.tol)
-    ds.attrs[DIGEST] = digest({"c": sol.c, "t": sol.t, "z": sol.z, "step_times": tg.t}, ds.attrs)
-    return ds
+        attrs["tol"] = float(sol.tol)
+    attrs[DIGEST] = digest({"c": sol.c, "t": sol.t, "z": sol.z, "step_times": tg.t}, attrs)
+    return variables, attrs
+
+
+def to_xarray(sol):
+    """The solution as an ``xarray.Dataset`` with dims ``(t, z)`` and provenance attributes: the
+    variables and attributes a file written by :func:`save` holds (``t`` and ``z`` as coordinates)."""
+    xr = xarray_module()
+    variables, attrs = contents(sol)
+    coords = {name: variables.pop(name) for name in ("t", "z")}
+    return xr.Dataset(data_vars=variables, coords=coords, attrs=attrs)
+
+
+def _nc3_value(value):
+    """An attribute value as NetCDF 3 stores it (as xarray's NetCDF 3 writers encode it): text as
+    UTF-8 bytes, an int as a 32-bit integer, a float as a double."""
+    if isinstance(value, str):
+        return value.encode("utf-8")
+    if isinstance(value, (bool, int, np.integer)):
+        if not -(2**31) <= value < 2**31:
+            raise ValueError(f"an integer attribute of a NetCDF 3 file must fit 32 bits, got {value}")
+        return np.atleast_1d(np.int32(value))
+    return np.atleast_1d(np.float64(value))
+
+
+def write_netcdf3(path, variables: dict, attrs: dict) -> None:
+    """Write ``variables`` (``name -> (dims, values, attributes)``, float64) and the global
+    ``attrs`` to ``path`` as NetCDF 3 with 64-bit offsets, by :class:`scipy.io.netcdf_file` (the
+    writer xarray's ``engine="scipy"`` uses; without xarray and its array libraries, which cost a
+    command line seconds of imports). ``xarray.open_dataset`` reads the file as it reads one
+    written by ``Dataset.to_netcdf``."""
+    from scipy.io import netcdf_file
+
+    with netcdf_file(path, "w", version=2) as f:
+        for dims, values, _ in variables.values():
+            for dim, size in zip(dims, np.shape(values)):
+                if dim not in f.dimensions:
+                    f.createDimension(dim, size)
+        for key, value in attrs.items():
+            setattr(f, key, _nc3_value(value))
+        for name, (dims, values, var_attrs) in variables.items():
+            var = f.createVariable(name, "d", dims)
+            var[...] = values
+            for key, value in var_attrs.items():
+                setattr(var, key, _nc3_value(value))
+
+
+def read_netcdf3(path) -> tuple[dict, dict]:
+    """``(attrs, arrays)`` of the NetCDF 3 file ``path``, read whole by :class:`scipy.io.netcdf_file`:
+    the global attributes (text decoded from UTF-8, undecodable bytes replaced, as xarray decodes
+    them; numbers as scipy gives them) and ``name -> (dims, values)`` for every variable. Whatever a
+    damaged file makes the parser raise is passed on."""
+    from scipy.io import netcdf_file
+
+    def text(value):
+        return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
+
+    with netcdf_file(path, "r", mmap=False) as f:
+        # a file's attributes are in the reader's _attributes (xarray's scipy backend reads them there too)
+        attrs = {key: text(value) for key, value in f._attributes.items()}
+        # in native byte order (NetCDF stores big-endian), as xarray gives them
+        arrays = {name: (tuple(var.dimensions), var.data.astype(var.data.dtype.newbyteorder("=")))
+                  for name, var in f.variables.items()}
+    return attrs, arrays
 
 
 def save(sol, path) -> Path:
@@ -115,7 +176,6 @@ def save(sol, path) -> Path:
     if path.is_dir():
         raise ValueError(f"path must be a file name, got the directory {str(path)!r}")
     _validate.existing_folder("path", path)
-    ds = to_xarray(sol)
-    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine=ENGINE, format="NETCDF3_64BIT"),
-                 what="path", previous="previous file")
+    variables, attrs = contents(sol)
+    atomic_write(path, lambda tmp: write_netcdf3(tmp, variables, attrs), what="path", previous="previous file")
     return path

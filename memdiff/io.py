@@ -4,9 +4,12 @@ The file holds the saved fields ``c(t, z)``, every step time of the run, and att
 that record the kernel (registry name and parameters), the scheme, the grid, the memdiff
 version and the creation time, and a SHA-256 digest of the variables and of the attributes that
 describe the run (``data_sha256``), so :func:`load` rebuilds an equal ``Solution`` (arrays
-bit-identical, kernel re-created from the registry) or says what changed. Files are written with xarray's
-``scipy`` engine (NetCDF 3, 64-bit offsets: no extra binary dependency) and atomically:
-a temporary file in the same folder is renamed over the target only once complete.
+bit-identical, kernel re-created from the registry) or says what changed. Files are NetCDF 3 with
+64-bit offsets, written and read by :class:`scipy.io.netcdf_file` (the writer of xarray's
+``scipy`` engine: no extra binary dependency, and no xarray import, which would cost every
+``memdiff info`` a second or more), and written atomically: a temporary file in the same folder is
+renamed over the target only once complete. ``xarray.open_dataset(path)`` reads them as it reads
+its own; :func:`to_xarray` gives the same dataset without a file.
 """
 
 from __future__ import annotations
@@ -16,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from ._filecheck import Fields, quote
-from ._netcdf import (DIGEST, DIGESTED_VARIABLES, ENGINE, FORMAT, MAX_PARAMS_CHARS, digest, save, to_xarray,
-                      xarray_module)
+from ._netcdf import (DIGEST, DIGESTED_VARIABLES, FORMAT, MAX_PARAMS_CHARS, digest, read_netcdf3, save,
+                      to_xarray, xarray_module)
 from .solution import Solution
 from .timegrid import TimeGrid
 
@@ -64,12 +67,9 @@ def load(path) -> Solution:
     """
     path = Path(path)
     _check_signature(path)
-    xr = xarray_module()
     try:
-        with xr.open_dataset(path, engine=ENGINE, mask_and_scale=False, decode_times=False) as ds:
-            ds.load()
-            attrs = dict(ds.attrs)
-            arrays = {name: (ds[name].dims, np.array(ds[name].values)) for name in _VARIABLES if name in ds.variables}
+        attrs, all_arrays = read_netcdf3(path)
+        arrays = {name: all_arrays[name] for name in _VARIABLES if name in all_arrays}
     except Exception as exc:  # a damaged header can fail anywhere in scipy's parser (IndexError, struct.error, ...)
         reason = (" ".join(str(exc).split()) or type(exc).__name__)[:200]  # scipy's messages span lines
         raise ValueError(f"{str(path)!r} is not a readable memdiff file (damaged NetCDF: {reason})") from None

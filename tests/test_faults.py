@@ -166,7 +166,7 @@ def test_save_on_a_full_disk_keeps_the_previous_file(tmp_path, monkeypatch):
     sol.save(path)
     before = path.read_bytes()
     other = memdiff.solve(JEFF, GRID, 2 * C0, t_final=0.1, dt=0.01)
-    for target in ("os.replace", "xarray.Dataset.to_netcdf"):
+    for target in ("os.replace", "memdiff._netcdf.write_netcdf3"):
         with monkeypatch.context() as m:
             m.setattr(target, _full_disk)
             with pytest.raises(OSError, match=r"could not write .*run\.nc.*No space left.*previous file"):

@@ -64,12 +64,12 @@ def test_failed_write_leaves_the_old_file_intact(tmp_path, monkeypatch):
     sol.save(path)
     before = path.read_bytes()
 
-    def boom(self, target, *args, **kwargs):
+    def boom(target, *args, **kwargs):
         with open(target, "wb") as f:
             f.write(b"CDF\x02 half a file")  # a crash in the middle of writing
         raise OSError("disk full")
 
-    monkeypatch.setattr(xr.Dataset, "to_netcdf", boom)
+    monkeypatch.setattr("memdiff._netcdf.write_netcdf3", boom)
     with pytest.raises(OSError, match="disk full"):
         sol.save(path)
     assert path.read_bytes() == before
