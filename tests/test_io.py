@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -499,3 +501,24 @@ def test_a_missing_variable_is_named_as_missing(saved_files, tmp_path, variable)
     with pytest.raises(ValueError, match=rf"^'.*bad.nc': file variable '{variable}': must be present, got no such "
                                          rf"variable$"):
         memdiff.load(path)
+
+
+def test_saving_and_loading_need_no_xarray(tmp_path):
+    """save and load go through scipy.io.netcdf_file alone: xarray (and the dask it probes for)
+    stay unimported, which is seconds off every `memdiff info`/`msd`/`solve`; xarray still reads the
+    file as the dataset to_xarray gives."""
+    path = tmp_path / "run.nc"
+    code = (f"import sys, numpy as np, memdiff\n"
+            f"sol = memdiff.solve(memdiff.kernels.Jeffreys(1.0, 20.0, 0.1), memdiff.Grid(12), np.ones(12), t_final=0.1, "
+            f"dt=0.01)\n"
+            f"sol.save({str(path)!r}); back = memdiff.load({str(path)!r})\n"
+            f"assert np.array_equal(back.c, sol.c)\n"
+            f"print(sorted(m for m in ('xarray', 'dask', 'pandas') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"
+    with xr.open_dataset(path, engine="scipy") as ds:
+        expected = memdiff.load(path).to_xarray()
+        xr.testing.assert_identical(ds.drop_attrs(), expected.drop_attrs())
+        assert {k: v for k, v in ds.attrs.items() if k != "created"} == {k: v for k, v in expected.attrs.items()
+                                                                         if k != "created"}
