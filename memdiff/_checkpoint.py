@@ -74,10 +74,11 @@ class Writer:
 
         extra = path.extra if isinstance(path, Destination) else {}
         self.path = Path(path)
-        folder = self.path.parent if str(self.path.parent) else Path(".")
-        if not folder.is_dir():
-            raise ValueError(f"checkpoint: the folder {str(folder)!r} does not exist")
+        _validate.existing_folder("checkpoint", self.path)
         write_target(self.path, "checkpoint")  # a symbolic link into a missing folder: refused before the run
+        # a directory, or a folder that takes no new file (read-only, no permission): before the first step,
+        # not at the first write minutes later
+        _validate.writable_file("checkpoint", self.path)
         if every is None:
             every = DEFAULT_SECONDS
         if isinstance(every, bool) or not isinstance(every, (int, float, np.integer, np.floating)):

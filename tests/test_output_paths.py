@@ -95,3 +95,18 @@ def test_the_write_test_leaves_nothing_behind(tmp_path, capsys):
     assert cli.main([*NEW_RUN, "--out", str(out), "--checkpoint", str(tmp_path / "run.ckpt")]) == 0
     assert os.listdir(tmp_path) == ["run.nc"]  # no probe left; the run ended before its first checkpoint
     assert memdiff.io.load(out).mass()[-1] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_the_api_checks_a_checkpoint_before_the_first_step(tmp_path, monkeypatch):
+    """solve(checkpoint=...) refuses a directory or a folder that takes no file before stepping,
+    not at its first write (a minute into the run by default)."""
+    from memdiff import integrator
+
+    monkeypatch.setattr(integrator, "run", lambda *a, **k: pytest.fail("the run started with an unwritable checkpoint"))
+    run = dict(t_final=1.0, dt=0.01)
+    for bad, message in [(tmp_path, f"checkpoint: {str(tmp_path)!r} is a directory; give a file name"),
+                         *((os.path.join(d, "run.ckpt"), f"checkpoint: cannot write a file in the folder {d!r}")
+                           for d in _unwritable_folders(tmp_path))]:
+        with pytest.raises(ValueError) as info:
+            memdiff.solve(kernels.Fickian(1.0), memdiff.Grid(10), np.ones(10), checkpoint=bad, **run)
+        assert str(info.value).startswith(message), info.value
