@@ -135,8 +135,9 @@ def test_every_claiming_block_is_found():
 
 
 def test_readme_dask_block_on_a_local_cluster(tmp_path, monkeypatch):
-    """The cluster example, as printed but on a two-process LocalCluster: the same dataset as the
-    serial sweep, bit for bit."""
+    """The cluster example, as printed but on a two-process LocalCluster and a 3 x 3 grid of the
+    printed ranges (the 144 points cost seconds twice over and test nothing more): the same dataset
+    as the serial sweep, bit for bit."""
     distributed = pytest.importorskip("distributed")
     import xarray as xr
 
@@ -148,11 +149,14 @@ def test_readme_dask_block_on_a_local_cluster(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         ns = {"address": cluster.scheduler_address}
+        grid = '{"k": np.logspace(0, 3, 12), "beta": np.logspace(-2, 0, 12)}'
+        assert grid in code
+        code = code.replace(grid, grid.replace("12)", "3)"))
         exec(compile(code.replace('"tcp://SCHEDULER:8786"', "address").replace("progress=True", "progress=False"),
                      "README.md[dask]", "exec"), ns)
     ds = ns["ds"]
     assert (tmp_path / "sweep.nc").exists()
-    serial = memdiff.sweep(ns["spec"], {"k": np.logspace(0, 3, 12), "beta": np.logspace(-2, 0, 12)})
+    serial = memdiff.sweep(ns["spec"], {"k": np.logspace(0, 3, 3), "beta": np.logspace(-2, 0, 3)})
     xr.testing.assert_identical(serial, ds)
     assert math.isfinite(float(ds["exponent"].mean()))
 
