@@ -241,36 +241,36 @@ def test_negative_numbers_everywhere_else(tmp_path):
 def test_kernel_parameters_are_named_when_missing_or_unknown(tmp_path):
     args = ["solve", "--kernel", "jeffreys", "--param", "D=1", "--param", "k=200", "--t-final", "1", "--dt", "0.1",
             "--n-cells", "10", "--out", str(tmp_path / "x.nc")]
-    assert _one_error_line(run(*args)) == ("memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; "
+    assert _one_error_line(run_here(*args)) == ("memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; "
                                           "missing: beta (give them with --param NAME=VALUE)")
-    assert _one_error_line(run(*args, "--param", "bta=0.1")) == (
+    assert _one_error_line(run_here(*args, "--param", "bta=0.1")) == (
         "memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; missing: beta; unexpected keyword argument 'bta' "
         "(give them with --param NAME=VALUE)")
     assert not (tmp_path / "x.nc").exists()
 
 
 def test_a_new_run_needs_out_and_resume_needs_only_the_checkpoint(tmp_path):
-    r = run("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10")
+    r = run_here("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10")
     assert _one_error_line(r) == "memdiff solve: error: a new run needs --out (or --resume CHECKPOINT to continue a saved one)"
-    r = run("solve", "--kernel", "fickian")
+    r = run_here("solve", "--kernel", "fickian")
     assert _one_error_line(r) == ("memdiff solve: error: a new run needs --t-final, --n-cells, --out, --dt or --n-steps "
                                   "(or --resume CHECKPOINT to continue a saved one)")
-    r = run(*_with(SOLVE, out=str(tmp_path / "x.nc")), "--checkpoint-every", "5")
+    r = run_here(*_with(SOLVE, out=str(tmp_path / "x.nc")), "--checkpoint-every", "5")
     assert _one_error_line(r) == "memdiff solve: error: --checkpoint-every needs --checkpoint (the file to write)"
-    r = run(*_with(SOLVE, out=str(tmp_path / "nowhere" / "x.nc")))
+    r = run_here(*_with(SOLVE, out=str(tmp_path / "nowhere" / "x.nc")))
     assert _one_error_line(r) == f"memdiff solve: error: --out: the folder '{tmp_path / 'nowhere'}' does not exist"
-    r = run(*_with(SOLVE, out=str(tmp_path)))
+    r = run_here(*_with(SOLVE, out=str(tmp_path)))
     assert _one_error_line(r) == f"memdiff solve: error: --out: '{tmp_path}' is a directory; give a file name"
     # a checkpoint written through the Python API records no output file: --resume then needs --out
     ckpt = tmp_path / "api.ckpt"
     memdiff.solve(kernels.Fickian(1.0), memdiff.Grid(10), np.ones(10), t_final=1.0, dt=0.01, checkpoint=ckpt,
                   checkpoint_every=30)
-    r = run("solve", "--resume", str(ckpt))
+    r = run_here("solve", "--resume", str(ckpt))
     assert _one_error_line(r) == (f"memdiff solve: error: the checkpoint '{ckpt}' does not record an output file (it was "
                                   "written by the Python API or an older memdiff); give --out")
-    r = run("solve", "--resume", str(ckpt), "--dt", "0.5", "--kernel", "jeffreys")
+    r = run_here("solve", "--resume", str(ckpt), "--dt", "0.5", "--kernel", "jeffreys")
     assert _one_error_line(r) == "memdiff solve: error: --resume takes the run from its checkpoint: drop --kernel, --dt"
-    r = run("solve", "--resume", str(ckpt), "--out", str(tmp_path / "api.nc"), "--no-progress")
+    r = run_here("solve", "--resume", str(ckpt), "--out", str(tmp_path / "api.nc"), "--no-progress")
     assert r.returncode == 0, r.stderr
     assert memdiff.load(tmp_path / "api.nc").n_steps == 100
 
@@ -303,7 +303,7 @@ def test_ctrl_c_hint_works_exactly_as_printed(tmp_path):
     assert r.returncode == 0, r.stderr
     out = tmp_path / "results" / "run.nc"
     assert r.stdout.startswith(f"{out}: resumed from my run.ckpt; 5 saved times, 500000 steps, scheme exponential")
-    r = subprocess.run([*cmd, "--out", "ref.nc"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    r = run_here(*cmd[3:], "--out", "ref.nc", cwd=tmp_path)  # the uninterrupted run: the same cli.main, in this process
     assert r.returncode == 0, r.stderr
     np.testing.assert_array_equal(memdiff.load(out).c, memdiff.load(tmp_path / "ref.nc").c)
 
