@@ -589,18 +589,39 @@ def run_two_species(cd, cnd, n0, n1, dz, dt, D, k, beta):
     return OK
 
 
-@njit(cache=True)
+#: multiply-adds of :func:`reciprocal_series` per compiled call (about 0.1 s): between calls Python
+#: runs, so Ctrl-C during a long set-up (the L1 weights of 2**17 steps take ~15 s) is seen at once
+RECIPROCAL_BUDGET = 5e7
+
+
 def reciprocal_series(b):
-    """Coefficients r of 1/b(zeta) (b[0] != 0): r_0 = 1/b_0, r_m = -(sum_{k=1}^m b_k r_{m-k}) / b_0."""
+    """Coefficients r of 1/b(zeta) (b[0] != 0): r_0 = 1/b_0, r_m = -(sum_{k=1}^m b_k r_{m-k}) / b_0.
+
+    O(N²): computed a block of rows per compiled call (:data:`RECIPROCAL_BUDGET` multiply-adds),
+    so that a KeyboardInterrupt is raised within a fraction of a second; the same operations in
+    the same order as one call, bit for bit."""
     N = b.size
     r = np.zeros(N)
-    r[0] = 1.0 / b[0]
-    for m in range(1, N):
+    m = 0
+    while m < N:
+        # rows m .. m1-1 cost about (m1² - m²)/2 multiply-adds
+        m1 = min(N, max(m + 1, int(math.sqrt(float(m) * m + 2.0 * RECIPROCAL_BUDGET))))
+        _reciprocal_rows(b, r, m, m1)
+        m = m1
+    return r
+
+
+@njit(cache=True)
+def _reciprocal_rows(b, r, m0, m1):
+    """Rows m0 .. m1-1 of :func:`reciprocal_series`, in place (rows below m0 already in r)."""
+    if m0 == 0:
+        r[0] = 1.0 / b[0]
+        m0 = 1
+    for m in range(m0, m1):
         acc = 0.0
         for k in range(1, m + 1):
             acc += b[k] * r[m - k]
         r[m] = -acc * r[0]
-    return r
 
 
 # -- tagged-grain Monte Carlo (memdiff.particles) -------------------------------------

@@ -12,6 +12,20 @@ whether or not a model is adequate (its verdict says which), and its fits' warni
 as one line each. A solution that became non-finite ends with exit code 1; Ctrl-C during
 ``memdiff solve`` stops at a step boundary, writes a final checkpoint when
 ``--checkpoint`` was given, says how to resume, and exits with 130.
+
+``memdiff solve`` checks every option by name before any work (:func:`_step_options`,
+:func:`_initial_field`, :func:`_save_times`): ``--ell`` in (0, 1] and at least one cell wide;
+step times that neither overflow (j·t_final stays a double) nor fall below
+:data:`MIN_STEP` (the first step of a ``--grading`` grid included); ``--n-saves`` >= 2. The band
+(``--ic pulse``) is the cell average of the unit-area band |z| < ell·L and the Gaussian is
+normalised on the grid, so either has mass 1 on any grid. Its warnings are one line each
+("memdiff solve: warning: ..."), printed as they arise. Ctrl-C during the set-up (before the
+first step: e.g. the O(N²) weights of ``l1``) or any other command is one line and exit code
+130, like Ctrl-C during the steps.
+
+``memdiff msd`` on a file with fewer than 3 saved times prints its table (the local exponent
+column is then NaN) and one warning line saying why; the moments' own warnings (a field without
+mass) are one line each too.
 """
 
 from __future__ import annotations
@@ -168,6 +182,157 @@ def _check_out(out: Path, checkpoint: Path | None = None) -> None:
             raise ValueError(f"--checkpoint and --out name the same file {str(out)!r}; the checkpoint needs its own")
 
 
+#: the smallest step ``memdiff solve`` takes: measured, every scheme at t_final/dt = 10 and 1000 gives
+#: the numbers of t_final = 1 (rates scaled) to 3e-15 down to steps of 1e-306; at 1e-308 the
+#: exponential scheme divides by zero and soe overflows. 1e-300 leaves a margin of 1e6
+MIN_STEP = 1e-300
+_DBL_MAX = sys.float_info.max
+
+
+def _step_options(args: argparse.Namespace):
+    """``(keywords for solve, n_steps)`` from --t-final, --dt or --n-steps, --grading: each checked by
+    name, and the step times they make neither overflow nor fall below :data:`MIN_STEP`."""
+    from . import _validate, integrator
+    from .timegrid import TimeGrid
+
+    if args.n_steps is None:
+        if args.grading is not None and args.grading != 1.0:
+            raise ValueError("--grading needs --n-steps (a graded grid is defined by its number of steps)")
+        t_final, n_steps, _ = integrator.step_count(args.t_final, args.dt)
+        grading = 1.0
+    else:
+        t_final = _validate.positive("t_final", args.t_final)
+        n_steps = _validate.positive_int("n_steps", args.n_steps)
+        grading = 1.0 if args.grading is None else _validate.real_scalar("--grading", args.grading)
+        if not grading >= 1.0:
+            raise ValueError(f"--grading must be a finite number >= 1, got {args.grading!r}")
+    steps = f"{n_steps} step{'s' if n_steps != 1 else ''}"
+    if grading == 1.0 and not t_final * n_steps <= _DBL_MAX:  # TimeGrid.uniform forms j * t_final, j <= n_steps
+        raise ValueError(f"--t-final {t_final:g} with {steps}: the step times j t_final / n_steps overflow (j t_final "
+                         f"must stay below {_DBL_MAX:.4g}); use --t-final <= {_DBL_MAX / n_steps:.4g} or rescale time")
+    # the first step is the smallest (t_j = T (j/N)^r, r >= 1); in logarithms, where it underflows
+    log_first = math.log10(t_final) - grading * math.log10(n_steps)
+    if log_first < math.log10(MIN_STEP):
+        first = f"{10.0 ** log_first:.3g}" if log_first > -300 else (
+            f"1e{math.floor(log_first)}" if log_first > -1e6 else f"10^({log_first:.3g})")
+        r_max = (math.log10(t_final) - math.log10(MIN_STEP)) / math.log10(n_steps) if n_steps > 1 else math.inf
+        rescale = "rescale time (the model is invariant under t -> t/T with its rates times T)"
+        if grading == 1.0 or r_max < 1.0:
+            what = "t_final / n_steps" if grading == 1.0 else f"t_final (1/n_steps)^grading (grading {grading:g})"
+            raise ValueError(f"--t-final {t_final:g} with {steps}: the {'' if grading == 1.0 else 'first '}step {what} = "
+                             f"{first} is below {MIN_STEP:g}, where products of times and rates underflow; {rescale}")
+        raise ValueError(f"--grading {grading:g} with --n-steps {n_steps} and --t-final {t_final:g}: the first step "
+                         f"t_final (1/n_steps)^grading = {first} is below {MIN_STEP:g}, where the step times underflow; "
+                         f"use --grading <= {math.floor(r_max * 1e4) / 1e4:g}")
+    if args.n_steps is None:
+        return dict(t_final=args.t_final, dt=args.dt), n_steps
+    return dict(time_grid=TimeGrid.graded(t_final, n_steps, grading)), n_steps
+
+
+def _initial_field(ic: str | None, ell: float | None, grid):
+    """The band (cell averages of the unit-area band |z| < ell L) or the Gaussian of width ell L
+    (normalised on the grid): mass 1 on any grid. ``--ell`` in (0, 1], and at least one cell wide."""
+    import numpy as np
+
+    from .grid import MAX_CELLS
+
+    pulse = ic in (None, "pulse")
+    what = "band" if pulse else "Gaussian"
+    ell = 0.2 if ell is None else ell
+    if not 0.0 < ell <= 1.0:
+        raise ValueError(f"--ell must be a finite number in (0, 1] (the {what}'s {'half-width' if pulse else 'width'} as a "
+                         f"fraction of L), got {ell!r}")
+    if ell * grid.n_cells < 1.0 - 1e-12:  # 2 ell L < dz: the field would be a cell or two wider than asked
+        need = 1.0 / ell  # inf for a subnormal ell
+        if need > MAX_CELLS:
+            raise ValueError(f"--ell {ell:g}: a {what} narrower than one cell; one cell this narrow needs {need:.3g} cells, "
+                             f"more than the {MAX_CELLS:.0e} a grid may have: use --ell >= {1.0 / MAX_CELLS:g}")
+        need = math.ceil(need - 1e-9)
+        raise ValueError(f"--ell {ell:g} with --n-cells {grid.n_cells}: the {what} (2 ell L = {2.0 * ell * grid.L:g}) is "
+                         f"narrower than one cell (dz = {grid.dz:g}); use --n-cells >= {need} or --ell >= "
+                         f"{1.0 / grid.n_cells:g}")
+    half = ell * grid.L
+    if pulse:
+        lo, hi = grid.edges[:-1], grid.edges[1:]
+        weight = np.clip(np.minimum(hi, half) - np.maximum(lo, -half), 0.0, None)
+        weight[(lo >= -half) & (hi <= half)] = grid.dz  # whole cells: equal values, bit for bit
+        weight[weight < 1e-9 * grid.dz] = 0.0  # slivers of rounding where an edge meets a face
+    else:
+        weight = np.exp(-0.5 * (grid.z / half) ** 2)
+    return weight / (weight.sum() * grid.dz)
+
+
+def _save_times(n_saves: int | None, step_options: dict, n_steps: int, n_cells: int):
+    """``save_at`` for --n-saves: evenly spaced times from 0 to t_final (they snap to step times);
+    more than the steps save every step."""
+    import numpy as np
+
+    from . import _validate
+    from .timegrid import check_memory
+
+    if n_saves is None:
+        return None
+    if isinstance(n_saves, bool) or not isinstance(n_saves, int) or n_saves < 2:
+        raise ValueError(f"--n-saves must be an integer >= 2 (t = 0 and t_final are always saved), got {n_saves!r}")
+    tg = step_options.get("time_grid")
+    if n_saves > n_steps:  # every step
+        if tg is not None:
+            return tg.t
+        n_saves = n_steps + 1
+    check_memory(f"--n-saves {n_saves}", 8.0 * n_saves * (n_cells + 1), "save fewer times",
+                 detail=f"{n_saves} saved fields of {n_cells} cells")
+    t_final = _validate.positive("t_final", step_options.get("t_final", tg.t_final if tg is not None else None))
+    return np.linspace(0.0, t_final, n_saves)
+
+
+class _Interrupted(KeyboardInterrupt):
+    """Ctrl-C outside the steps, with the sentence the command line prints."""
+
+
+def _interrupted(exc: KeyboardInterrupt) -> KeyboardInterrupt:
+    """A KeyboardInterrupt out of :func:`memdiff.solve` or :func:`memdiff.resume`, as one sentence:
+    before the steps (the set-up), or a second Ctrl-C while stepping (the first one stops at a step
+    boundary: :class:`memdiff.SolveInterrupted`, passed through)."""
+    from . import integrator
+    from .errors import SolveInterrupted
+
+    if isinstance(exc, SolveInterrupted):
+        return exc
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code is integrator.run.__code__:
+            return _Interrupted("interrupted again while stepping: stopped at once, without a final checkpoint")
+        tb = tb.tb_next
+    return _Interrupted("interrupted during set-up, before the first step; nothing was written")
+
+
+class _OneLineWarnings:
+    """Within it, each warning is printed at once as one line "memdiff CMD: warning: ..." on stderr
+    (once per text), not in Python's two-line format with a source line."""
+
+    def __init__(self, command: str):
+        import warnings
+
+        self._command, self._seen = command, set()
+        self._context = warnings.catch_warnings()
+
+    def _show(self, message, category, filename, lineno, file=None, line=None):
+        text = one_line(message)
+        if text not in self._seen:
+            self._seen.add(text)
+            print(f"memdiff {self._command}: warning: {text}", file=sys.stderr)
+
+    def __enter__(self):
+        import warnings
+
+        self._context.__enter__()
+        warnings.showwarning = self._show
+        return self
+
+    def __exit__(self, *exc):
+        return self._context.__exit__(*exc)
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     progress = sys.stdout.isatty() if args.progress is None else args.progress
     if args.resume is not None:
@@ -181,42 +346,32 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ValueError("--checkpoint-every needs --checkpoint (the file to write)")
     _check_out(args.out, args.checkpoint)
 
-    import numpy as np
-
     from . import kernels
     from ._checkpoint import Destination
     from .grid import Grid
     from .solver import solve
-    from .timegrid import TimeGrid
 
     params = {}
     for name, value in args.param or []:
         if name in params:
             raise ValueError(f"--param {name} is given twice ({params[name]:g} and {value:g})")
         params[name] = value
-    try:
-        kernel = kernels.get(args.kernel, **params)
-    except TypeError as exc:  # a missing or unknown parameter
-        raise TypeError(f"{exc} (give them with --param NAME=VALUE)") from None
-    grid = Grid(args.n_cells, L=1.0 if args.L is None else args.L)
-    ell = 0.2 if args.ell is None else args.ell
-    if args.ic in (None, "pulse"):
-        half = ell * grid.L
-        c0 = np.where(np.abs(grid.z) < half, 1.0 / (2.0 * half), 0.0)
-    else:
-        w = ell * grid.L
-        c0 = np.exp(-grid.z**2 / (2 * w**2)) / np.sqrt(2 * np.pi * w**2)
-    if args.n_steps is not None:
-        kw = dict(time_grid=TimeGrid.graded(args.t_final, args.n_steps, 1.0 if args.grading is None else args.grading))
-    else:
-        if args.grading is not None and args.grading != 1.0:
-            raise ValueError("--grading needs --n-steps (a graded grid is defined by its number of steps)")
-        kw = dict(t_final=args.t_final, dt=args.dt)
-    save_at = None if args.n_saves is None else np.linspace(0.0, args.t_final, args.n_saves)
-    # the checkpoint remembers where the result goes, so that --resume needs nothing else
-    checkpoint = None if args.checkpoint is None else Destination(args.checkpoint, out=args.out.resolve())
-    sol = solve(kernel, grid, c0, scheme=args.scheme, save_at=save_at, progress=progress, tol=args.tol,
-                checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, **kw)
+    with _OneLineWarnings("solve"):
+        try:
+            try:
+                kernel = kernels.get(args.kernel, **params)
+            except TypeError as exc:  # a missing or unknown parameter
+                raise TypeError(f"{exc} (give them with --param NAME=VALUE)") from None
+            kw, n_steps = _step_options(args)
+            grid = Grid(args.n_cells, L=1.0 if args.L is None else args.L)
+            c0 = _initial_field(args.ic, args.ell, grid)
+            save_at = _save_times(args.n_saves, kw, n_steps, grid.n_cells)
+            # the checkpoint remembers where the result goes, so that --resume needs nothing else
+            checkpoint = None if args.checkpoint is None else Destination(args.checkpoint, out=args.out.resolve())
+            sol = solve(kernel, grid, c0, scheme=args.scheme, save_at=save_at, progress=progress, tol=args.tol,
+                        checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, **kw)
+        except KeyboardInterrupt as exc:
+            raise _interrupted(exc) from None
     path = sol.save(args.out)
     chosen = " (automatic choice)" if args.scheme is None else ""
     print(f"{path}: {sol.c.shape[0]} saved times, {sol.n_steps} steps, scheme {sol.scheme}{chosen}, {sol.wall_time:.2f} s")
@@ -239,24 +394,46 @@ def _resume(args: argparse.Namespace, progress: bool) -> int:
         out = Path(config["out"])
     _check_out(out, args.resume if args.checkpoint is None else args.checkpoint)
     checkpoint = Destination(args.resume if args.checkpoint is None else args.checkpoint, out=out.resolve())
-    sol = resume(args.resume, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, progress=progress)
+    with _OneLineWarnings("solve"):
+        try:
+            sol = resume(args.resume, checkpoint=checkpoint, checkpoint_every=args.checkpoint_every, progress=progress)
+        except KeyboardInterrupt as exc:
+            raise _interrupted(exc) from None
     path = sol.save(out)
     print(f"{path}: resumed from {args.resume}; {sol.c.shape[0]} saved times, {sol.n_steps} steps, scheme {sol.scheme}")
     return 0
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from .io import load, to_xarray
+    from .io import load
 
     sol = load(args.path)
-    ds = to_xarray(sol)
-    print(f"{args.path}: memdiff solution, kernel {ds.attrs['kernel_repr']}, scheme {sol.scheme}")
+    print(f"{args.path}: memdiff solution, kernel {sol.kernel!r}, scheme {sol.scheme}")  # the file's kernel_repr
     print(f"  grid: {sol.grid.n_cells} cells on [-{sol.grid.L:g}, {sol.grid.L:g}]")
     uniform = "uniform" if sol.time_grid.is_uniform else f"graded (r = {sol.time_grid.grading:g})"
     print(f"  time: {sol.n_steps} steps to t = {sol.time_grid.t_final:g}, {uniform}, largest step {sol.dt:g}")
     print(f"  saved: {sol.t.size} times from {sol.t[0]:g} to {sol.t[-1]:g}; mass {sol.mass()[0]:.12g} -> {sol.mass()[-1]:.12g}")
-    print(f"  written by memdiff {ds.attrs['memdiff_version']}; solve took {sol.wall_time:.3f} s")
+    print(f"  written by memdiff {_written_by(args.path)}; solve took {sol.wall_time:.3f} s")
     return 0
+
+
+def _written_by(path) -> str:
+    """The ``memdiff_version`` the file records (not the installed version, which ``to_xarray`` of the
+    loaded solution gave): an attribute no check reads, so shown as text of at most 40 printable
+    characters, or ``an unknown version``. Only the header is read (the data are mapped, not read)."""
+    from scipy.io import netcdf_file
+
+    try:  # the file has just been loaded and checked; this line must not fail on the version alone
+        with netcdf_file(path, "r", mmap=True) as f:
+            version = f._attributes.get("memdiff_version")  # where memdiff._netcdf.read_netcdf3 reads them
+        if isinstance(version, bytes):
+            version = version.decode("utf-8", "replace")
+    except Exception:
+        version = None
+    if not isinstance(version, str) or not version.isprintable() or not version.strip():
+        return "an unknown version"
+    version = version.strip()
+    return version if len(version) <= 40 else version[:37] + "..."
 
 
 def _check_fit_window(t, fit) -> None:
@@ -286,14 +463,22 @@ def _cmd_msd(args: argparse.Namespace) -> int:
     if sol.t[0] != 0.0:
         raise ValueError(f"{str(args.path)!r}: the spreading needs the state at t = 0, and the first saved time is "
                          f"{sol.t[0]:g}")
-    msd, spreading = sol.msd(), sol.spreading()
     if args.fit:
         _check_fit_window(sol.t, args.fit)
-    fit, warned = None, []
-    if args.fit:
-        t1, t2 = args.fit
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+    fit = None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        msd, spreading = sol.msd(), sol.spreading()  # a field without mass warns, naming the rows
+        expo = np.full(sol.t.size, np.nan)
+        finite = np.isfinite(spreading)  # not where a row has no mass (warned above)
+        if sol.t.size >= 3:
+            if finite.any():
+                expo[finite] = local_exponent(sol.t[finite], spreading[finite])
+        else:
+            warnings.warn(f"the local exponent needs at least 3 saved times; {str(args.path)!r} has {sol.t.size}, so its "
+                          "column is nan", RuntimeWarning, stacklevel=1)
+        if args.fit:
+            t1, t2 = args.fit
             if args.quantity == "spreading":
                 fit = sol.fit_spreading(t1, t2)  # warns when the window reaches the walls
             else:
@@ -302,8 +487,8 @@ def _cmd_msd(args: argparse.Namespace) -> int:
                 if t_wall is not None and t_wall <= t2:
                     warnings.warn(f"the fit window [{t1:g}, {t2:g}] reaches the walls, which shape the curve from "
                                   f"t = {t_wall:.4g} on", RuntimeWarning, stacklevel=1)
-        warned = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
-    expo = local_exponent(sol.t, spreading) if sol.t.size >= 3 else np.full(sol.t.size, np.nan)
+    warned = list(dict.fromkeys(one_line(w.message) for w in caught
+                                if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning))))
     if args.csv:
         print("t,msd,spreading,local_exponent")
         for row in zip(sol.t, msd, spreading, expo):
@@ -318,7 +503,7 @@ def _cmd_msd(args: argparse.Namespace) -> int:
                 f"gamma = {fit.exponent:.4f} +- {fit.stderr:.4f}, prefactor {fit.prefactor:.6g}, {fit.n_points} points")
         print(("# " if args.csv else "") + line)
     for message in warned:
-        print(f"memdiff msd: warning: {one_line(message)}", file=sys.stderr)
+        print(f"memdiff msd: warning: {message}", file=sys.stderr)
     return 0
 
 
@@ -528,12 +713,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--grading", type=float, help="t_j = T (j/N)^r with --n-steps (default 1: uniform)")
     s.add_argument("--n-cells", type=int)
     s.add_argument("--L", type=float, help="half-length (default 1)")
-    s.add_argument("--ic", choices=("pulse", "gaussian"), help="unit-area band (default) or Gaussian")
-    s.add_argument("--ell", type=float, help="band half-width (Gaussian width) as a fraction of L (default 0.2)")
+    s.add_argument("--ic", choices=("pulse", "gaussian"), help="unit-area band (default; its cell averages) or Gaussian "
+                   "(normalised on the grid): mass 1 on any grid")
+    s.add_argument("--ell", type=float, help="band half-width (Gaussian width) as a fraction of L, in (0, 1] and at least "
+                   "one cell wide (default 0.2)")
     s.add_argument("--scheme", help="exponential, gl, l1, soe, product or time_change (default: chosen for the kernel "
                    "and step count)")
     s.add_argument("--tol", type=float, default=None, help="SOE tolerance (scheme soe)")
-    s.add_argument("--n-saves", type=int, default=None, help="evenly spaced saved times (default: up to 1001)")
+    s.add_argument("--n-saves", type=int, default=None, help="evenly spaced saved times, >= 2; more than the steps saves "
+                   "every step (default: up to 1001)")
     s.add_argument("--out", type=Path, help="the NetCDF file to write (with --resume, default: the file the checkpoint "
                    "records)")
     s.add_argument("--checkpoint", type=Path, help="write the solver state here (atomically) while running")
@@ -594,10 +782,16 @@ def _failure(exc: BaseException) -> tuple[int, str] | None:
     if isinstance(exc, SolveInterrupted):
         tail = "" if exc.checkpoint is None else f"; continue with: memdiff solve --resume {shlex.quote(str(exc.checkpoint))}"
         return 130, f"{exc}{tail}"
+    if isinstance(exc, _Interrupted):
+        return 130, str(exc)
+    if isinstance(exc, KeyboardInterrupt):  # Ctrl-C anywhere else: one line, the shell's code for SIGINT
+        return 130, "interrupted"
     if isinstance(exc, NonFiniteStateError):
         return 1, f"error: {exc}"
     if isinstance(exc, (ValueError, TypeError, ImportError, OSError)):
         return 2, f"error: {exc}"
+    if isinstance(exc, ArithmeticError):  # an overflow deep in a kernel's set-up, from odd arguments: one line too
+        return 2, f"error: {type(exc).__name__}: {exc}"
     if isinstance(exc, MemoryError):
         return 2, "error: not enough memory for this run (fewer cells, steps or saves?)"
     return None

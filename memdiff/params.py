@@ -12,6 +12,7 @@ alternative is exposed under a separate, labelled name; see
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 
 from . import _validate
@@ -77,6 +78,7 @@ class TumblerParameters:
                                  f"{getattr(self, given[0])!r}")
             for name in ("L", "D", "_k", "_beta"):
                 object.__setattr__(self, name, _validate.positive(name.lstrip("_"), getattr(self, name)))
+            self._check_derived()
             return
         for name in ("R", "L", "omega", "delta0", "D"):
             object.__setattr__(self, name, _validate.positive(name, getattr(self, name)))
@@ -89,6 +91,37 @@ class TumblerParameters:
                 f"delta0 must be < 2*phi*R = {limit:g} (the flowing layer must be thinner "
                 f"than the bed), got {self.delta0!r}"
             )
+        self._check_derived()
+
+    def _check_derived(self) -> None:
+        """Every number of :meth:`summary` must be a finite normal double (in [2.2e-308, 1.8e308]):
+        ``R = 1e308, L = 1e-308`` gave a subnormal beta, k = inf and Da = nan, ``L = 1e200`` and
+        ``1e-200`` an OverflowError and a ZeroDivisionError. A ValueError names the inputs that
+        number comes from, their values, the number and its formula."""
+        for key, value in self.summary(checked=False).items():
+            name = key.split(" [")[0]
+            formula, inputs = _DERIVED[name]
+            if isinstance(value, float) and sys.float_info.min <= value <= sys.float_info.max:
+                continue
+            if isinstance(value, float):
+                got = f"{value:.4g}"
+            else:
+                got = f"{formula} {'overflows' if value is OverflowError else 'divides by zero'}"
+            names = [n for n in ("R", "L", "omega", "phi", "delta0", "D", "k", "beta") if n in self._inputs(inputs)]
+            given = ", ".join(f"{n} = {getattr(self, n if n not in ('k', 'beta') else '_' + n):g}" for n in names)
+            raise ValueError(f"the inputs {given} give {key} = {got}{'' if got.startswith(formula) else f' ({formula})'}, "
+                             f"not a finite number in [2.2e-308, 1.8e+308] (a normal double); rescale the units")
+
+    def _inputs(self, inputs: tuple[str, ...]) -> set[str]:
+        """``inputs`` with k and beta replaced by the geometry they come from (a geometric drum)."""
+        out = set(inputs)
+        if self.from_geometry:
+            if "beta" in out:
+                out |= {"delta0", "phi", "R"}
+            if "k" in out:
+                out |= {"omega", "phi", "R", "delta0"}
+            out -= {"k", "beta"}
+        return out
 
     @classmethod
     def from_rates(cls, D, k, beta, L) -> "TumblerParameters":
@@ -239,24 +272,49 @@ class TumblerParameters:
         """``t = T L**2 / D`` [s]."""
         return T * self.diffusion_time
 
-    def summary(self) -> dict[str, float]:
+    def summary(self, *, checked: bool = True) -> dict[str, float]:
         """Name with its unit → value of the derived numbers, in the order a report lists them
         (``[-]`` marks a dimensionless number). A tumbler given by its rates lists only those
-        that do not need the geometry."""
-        out = {
-            "beta [-]": self.beta,
-            "k [1/s]": self.k,
-            "Da [-]": self.Da,
-            "D_F [m^2/s]": self.D_F,
-            "D_F/D [-]": self.D_F_ratio,
-            "L^2/D [s]": self.diffusion_time,
-            "1/k [s]": self.exchange_time,
-            "1/(k(1+beta)) [s]": self.relaxation_time,
+        that do not need the geometry. (``checked=False``, for the construction's own check: a
+        number that overflows or divides by zero is given as that exception class.)"""
+        names = {
+            "beta [-]": "beta",
+            "k [1/s]": "k",
+            "Da [-]": "Da",
+            "D_F [m^2/s]": "D_F",
+            "D_F/D [-]": "D_F_ratio",
+            "L^2/D [s]": "diffusion_time",
+            "1/k [s]": "exchange_time",
+            "1/(k(1+beta)) [s]": "relaxation_time",
         }
         if self.from_geometry:
-            out.update({
-                "2pi/omega [s]": self.rotation_period,
-                "k_flux_balance [1/s]": self.k_flux_balance,
-                "Da_as_quoted [-]": self.Da_as_quoted,
+            names.update({
+                "2pi/omega [s]": "rotation_period",
+                "k_flux_balance [1/s]": "k_flux_balance",
+                "Da_as_quoted [-]": "Da_as_quoted",
             })
+        if checked:
+            return {key: getattr(self, attr) for key, attr in names.items()}
+        out = {}
+        for key, attr in names.items():
+            try:
+                out[key] = float(getattr(self, attr))
+            except (OverflowError, ZeroDivisionError) as exc:
+                out[key] = type(exc)
         return out
+
+
+#: each derived number of :meth:`TumblerParameters.summary`: its formula and the inputs it uses
+_DERIVED = {
+    "beta": ("delta0/(2 phi R - delta0)", ("beta",)),
+    "k": ("omega/pi phi R/delta0", ("k",)),
+    "Da": ("D/(k L^2)", ("D", "k", "L")),
+    "D_F": ("D beta/(1+beta)", ("D", "beta")),
+    "D_F/D": ("beta/(1+beta)", ("beta",)),
+    "L^2/D": ("L^2/D", ("L", "D")),
+    "1/k": ("1/k", ("k",)),
+    "1/(k(1+beta))": ("1/(k(1+beta))", ("k", "beta")),
+    "2pi/omega": ("2 pi/omega", ("omega",)),
+    "k_flux_balance": ("2k", ("k",)),
+    "Da_as_quoted": ("pi delta0 D/(omega R L^2)", ("delta0", "D", "omega", "R", "L")),
+}

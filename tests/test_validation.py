@@ -183,7 +183,10 @@ def run_cli(argv):
 VALUES = st.sampled_from(["1", "0", "-1", "0.5", "1e-3", "nan", "inf", "-inf", "abc", "", "1e400", "3", "0.05",
                           "10", "2.5", "1e-9", "x=1", "D=1", "k=nan", "beta=-1", "D_alpha=1", "alpha=1.5",
                           "alpha=0.5", "jeffreys", "fickian", "power_law", "maxwell", "exponential", "soe", "gl",
-                          "l1", "product", "rk4", "pulse", "gaussian", "out.nc", "missing/out.nc", ".", "ckpt"])
+                          "l1", "product", "rk4", "pulse", "gaussian", "out.nc", "missing/out.nc", ".", "ckpt",
+                          # issue 17 (2): the ends of the double range, -0, the counts beyond int64
+                          "-0", "5e-324", "1e-308", "1e308", "1e-300", "1e300", "-0.5", "50", "400", "4", "2",
+                          "9223372036854775808", "100000000000000000000", "D=1e308", "D=1e-300"])
 OPTIONS = {
     "solve": ["--kernel", "--param", "--t-final", "--dt", "--n-steps", "--grading", "--n-cells", "--L", "--ic",
               "--ell", "--scheme", "--tol", "--n-saves", "--out", "--checkpoint", "--checkpoint-every",
