@@ -1,9 +1,12 @@
-"""Assertion helpers shared by test files. They call memdiff; the yardsticks they compare
-against live in references.py, which does not."""
+"""Assertion helpers shared by test files, and the in-process command line. They call memdiff;
+the yardsticks they compare against live in references.py, which does not."""
 
 from __future__ import annotations
 
 import contextlib
+import io
+import os
+import subprocess
 
 import numpy as np
 from references import two_species_expm_mp
@@ -28,3 +31,30 @@ def assert_two_species_modes_match_mp(beta, Da, T, ns, starts, *, rel=1e-12, gua
                     assert abs(got - ref) / abs(ref) <= rel, (n, a0, b0, got, ref)
                 else:
                     assert abs(got) < 1e-250
+
+
+def run_here(*args, cwd=None) -> subprocess.CompletedProcess:
+    """``memdiff ARGS`` in this process (``cli.main``, as the entry point calls it): the same exit code
+    and output without a new interpreter, for batteries of outputs and error messages. An exception
+    that ``main`` lets through fails the test, as a traceback would in a shell."""
+    from memdiff import cli
+
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = cli.main([str(a) for a in args])
+            except SystemExit as stop:  # argparse
+                code = stop.code if isinstance(stop.code, int) else 1
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["memdiff", *args], code, out.getvalue(), err.getvalue())
+
+
+def one_error_line(r, code=2) -> str:
+    """The single stderr line of a failed command, after checking the exit code and the form."""
+    assert r.returncode == code, (r.args, r.stdout, r.stderr)
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, (r.args, r.stderr)
+    return r.stderr.rstrip("\n")

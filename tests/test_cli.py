@@ -19,33 +19,12 @@ import numpy as np
 import pytest
 
 import memdiff
-from memdiff import cli, kernels
+from checks import one_error_line, run_here
+from memdiff import kernels
 
 
 def run(*args):
     return subprocess.run([sys.executable, "-m", "memdiff", *args], capture_output=True, text=True)
-
-
-def run_here(*args, cwd=None):
-    """``memdiff ARGS`` in this process (``cli.main``, as the entry point calls it): the same exit code
-    and output without a new interpreter, for batteries of error messages. An exception that
-    ``main`` lets through fails the test, as a traceback would in a shell."""
-    import contextlib
-    import io
-    import os
-
-    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
-    try:
-        if cwd is not None:
-            os.chdir(cwd)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code = cli.main(list(args))
-            except SystemExit as stop:  # argparse
-                code = stop.code if isinstance(stop.code, int) else 1
-    finally:
-        os.chdir(here)
-    return subprocess.CompletedProcess(["memdiff", *args], code, out.getvalue(), err.getvalue())
 
 
 def test_version_and_help():
@@ -191,13 +170,6 @@ def test_cli_checkpoint_and_resume(tmp_path):
 SOLVE = ("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10", "--out", "x.nc")
 
 
-def _one_error_line(r, code=2):
-    """The single stderr line of a failed command, after checking the exit code and the form."""
-    assert r.returncode == code, (r.stdout, r.stderr)
-    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, r.stderr
-    return r.stderr.rstrip("\n")
-
-
 def _with(args, **options):
     """``SOLVE`` with ``--name value`` replaced (or added)."""
     out = list(args)
@@ -223,27 +195,27 @@ def _with(args, **options):
 def test_negative_numbers_reach_memdiffs_own_message(option, value, message, tmp_path):
     """argparse (up to Python 3.12) takes '-1e-3' for an option and said 'expected one argument'."""
     r = run_here(*_with(SOLVE, **{option: value}), cwd=tmp_path)
-    assert _one_error_line(r) == f"memdiff solve: error: {message}"
+    assert one_error_line(r) == f"memdiff solve: error: {message}"
 
 
 def test_negative_numbers_everywhere_else(tmp_path):
     r = subprocess.run([sys.executable, "-m", "memdiff", *SOLVE, "--param", "D=-1e-3"], capture_output=True, text=True,
                        cwd=tmp_path)
-    assert _one_error_line(r) == "memdiff solve: error: --param D is given twice (1 and -0.001)"
+    assert one_error_line(r) == "memdiff solve: error: --param D is given twice (1 and -0.001)"
     r = run("params", "--phi", "-1e-1")
-    assert _one_error_line(r).startswith("memdiff params: error: phi must be a finite number in (0, 1], got -0.1")
+    assert one_error_line(r).startswith("memdiff params: error: phi must be a finite number in (0, 1], got -0.1")
     r = run("msd", str(tmp_path / "none.nc"), "--fit", "-1e-3", "1")
-    assert _one_error_line(r) == f"memdiff msd: error: path: no file at '{tmp_path / 'none.nc'}'"
+    assert one_error_line(r) == f"memdiff msd: error: path: no file at '{tmp_path / 'none.nc'}'"
     r = run("solve", "--dt", "-x")  # not a number: still argparse's own word
-    assert _one_error_line(r) == "memdiff solve: error: argument --dt: expected one argument"
+    assert one_error_line(r) == "memdiff solve: error: argument --dt: expected one argument"
 
 
 def test_kernel_parameters_are_named_when_missing_or_unknown(tmp_path):
     args = ["solve", "--kernel", "jeffreys", "--param", "D=1", "--param", "k=200", "--t-final", "1", "--dt", "0.1",
             "--n-cells", "10", "--out", str(tmp_path / "x.nc")]
-    assert _one_error_line(run_here(*args)) == ("memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; "
+    assert one_error_line(run_here(*args)) == ("memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; "
                                           "missing: beta (give them with --param NAME=VALUE)")
-    assert _one_error_line(run_here(*args, "--param", "bta=0.1")) == (
+    assert one_error_line(run_here(*args, "--param", "bta=0.1")) == (
         "memdiff solve: error: kernel 'jeffreys' needs parameters D, k, beta; missing: beta; unexpected keyword argument 'bta' "
         "(give them with --param NAME=VALUE)")
     assert not (tmp_path / "x.nc").exists()
@@ -251,25 +223,25 @@ def test_kernel_parameters_are_named_when_missing_or_unknown(tmp_path):
 
 def test_a_new_run_needs_out_and_resume_needs_only_the_checkpoint(tmp_path):
     r = run_here("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10")
-    assert _one_error_line(r) == "memdiff solve: error: a new run needs --out (or --resume CHECKPOINT to continue a saved one)"
+    assert one_error_line(r) == "memdiff solve: error: a new run needs --out (or --resume CHECKPOINT to continue a saved one)"
     r = run_here("solve", "--kernel", "fickian")
-    assert _one_error_line(r) == ("memdiff solve: error: a new run needs --t-final, --n-cells, --out, --dt or --n-steps "
+    assert one_error_line(r) == ("memdiff solve: error: a new run needs --t-final, --n-cells, --out, --dt or --n-steps "
                                   "(or --resume CHECKPOINT to continue a saved one)")
     r = run_here(*_with(SOLVE, out=str(tmp_path / "x.nc")), "--checkpoint-every", "5")
-    assert _one_error_line(r) == "memdiff solve: error: --checkpoint-every needs --checkpoint (the file to write)"
+    assert one_error_line(r) == "memdiff solve: error: --checkpoint-every needs --checkpoint (the file to write)"
     r = run_here(*_with(SOLVE, out=str(tmp_path / "nowhere" / "x.nc")))
-    assert _one_error_line(r) == f"memdiff solve: error: --out: the folder '{tmp_path / 'nowhere'}' does not exist"
+    assert one_error_line(r) == f"memdiff solve: error: --out: the folder '{tmp_path / 'nowhere'}' does not exist"
     r = run_here(*_with(SOLVE, out=str(tmp_path)))
-    assert _one_error_line(r) == f"memdiff solve: error: --out: '{tmp_path}' is a directory; give a file name"
+    assert one_error_line(r) == f"memdiff solve: error: --out: '{tmp_path}' is a directory; give a file name"
     # a checkpoint written through the Python API records no output file: --resume then needs --out
     ckpt = tmp_path / "api.ckpt"
     memdiff.solve(kernels.Fickian(1.0), memdiff.Grid(10), np.ones(10), t_final=1.0, dt=0.01, checkpoint=ckpt,
                   checkpoint_every=30)
     r = run_here("solve", "--resume", str(ckpt))
-    assert _one_error_line(r) == (f"memdiff solve: error: the checkpoint '{ckpt}' does not record an output file (it was "
+    assert one_error_line(r) == (f"memdiff solve: error: the checkpoint '{ckpt}' does not record an output file (it was "
                                   "written by the Python API or an older memdiff); give --out")
     r = run_here("solve", "--resume", str(ckpt), "--dt", "0.5", "--kernel", "jeffreys")
-    assert _one_error_line(r) == "memdiff solve: error: --resume takes the run from its checkpoint: drop --kernel, --dt"
+    assert one_error_line(r) == "memdiff solve: error: --resume takes the run from its checkpoint: drop --kernel, --dt"
     r = run_here("solve", "--resume", str(ckpt), "--out", str(tmp_path / "api.nc"), "--no-progress")
     assert r.returncode == 0, r.stderr
     assert memdiff.load(tmp_path / "api.nc").n_steps == 100
@@ -292,7 +264,7 @@ def test_ctrl_c_hint_works_exactly_as_printed(tmp_path):
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
-    line = _one_error_line(subprocess.CompletedProcess(p.args, 2, "", err), code=2)
+    line = one_error_line(subprocess.CompletedProcess(p.args, 2, "", err), code=2)
     hint = re.fullmatch(r"memdiff solve: interrupted at step \d+ \(t = [\d.e+-]+\); checkpoint written to 'my run.ckpt'; "
                         r"continue with: (memdiff solve --resume 'my run.ckpt')", line)
     assert hint, line
@@ -372,7 +344,7 @@ def test_msd_csv_loads_with_numpy_csv_and_pandas(fickian_file, tmp_path):
 ])
 def test_msd_fit_window_is_checked_before_anything_is_printed(fickian_file, window, message):
     r = run_here("msd", str(fickian_file), "--fit", *window)
-    assert _one_error_line(r) == f"memdiff msd: error: {message}"
+    assert one_error_line(r) == f"memdiff msd: error: {message}"
     assert r.stdout == ""
 
 
@@ -388,7 +360,7 @@ def test_msd_warns_in_one_line_when_the_fit_window_reaches_the_walls(fickian_fil
 def test_msd_needs_the_initial_state(tmp_path):
     path = tmp_path / "late.nc"
     memdiff.solve(kernels.Fickian(1.0), memdiff.Grid(20), np.ones(20), t_final=0.1, dt=0.01, save_at=[0.05, 0.1]).save(path)
-    assert _one_error_line(run_here("msd", str(path))) == (f"memdiff msd: error: '{path}': the spreading needs the state at "
+    assert one_error_line(run_here("msd", str(path))) == (f"memdiff msd: error: '{path}': the spreading needs the state at "
                                                       "t = 0, and the first saved time is 0.05")
 
 
@@ -435,10 +407,10 @@ def test_info_on_what_is_not_a_memdiff_file_is_one_clear_line(tmp_path):
     }
     for name, message in cases.items():
         r = run_here("info", name, cwd=tmp_path)
-        assert _one_error_line(r) == f"memdiff info: error: {message}"
+        assert one_error_line(r) == f"memdiff info: error: {message}"
     r = run_here("info", "cut.nc", cwd=tmp_path)
     assert re.fullmatch(r"memdiff info: error: 'cut.nc' is not a readable memdiff file \(damaged NetCDF: [^()]+\)",
-                        _one_error_line(r))
+                        one_error_line(r))
 
 
 def _balanced(text):
@@ -466,7 +438,7 @@ def test_every_error_line_is_balanced(tmp_path):
     ]
     for args in battery:
         r = run_here(*args, cwd=tmp_path)
-        line = _one_error_line(r)
+        line = one_error_line(r)
         assert re.match(r"memdiff( \w+)?: error: ", line) and _balanced(line), line
     from memdiff._text import one_line
 

@@ -14,9 +14,6 @@ command, without a new interpreter); the Ctrl-C test runs ``python -m memdiff`` 
 
 from __future__ import annotations
 
-import contextlib
-import io
-import os
 import re
 import signal
 import subprocess
@@ -27,31 +24,8 @@ import numpy as np
 import pytest
 
 import memdiff
-from memdiff import cli, kernels
-
-
-def run_here(*args, cwd=None):
-    """``memdiff ARGS`` in this process; an exception that escapes ``main`` fails the test, as a
-    traceback would in a shell."""
-    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
-    try:
-        if cwd is not None:
-            os.chdir(cwd)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code = cli.main([str(a) for a in args])
-            except SystemExit as stop:  # argparse
-                code = stop.code if isinstance(stop.code, int) else 1
-    finally:
-        os.chdir(here)
-    return subprocess.CompletedProcess(["memdiff", *args], code, out.getvalue(), err.getvalue())
-
-
-def _one_error_line(r, code=2):
-    """The single stderr line of a failed command, after checking the exit code and the form."""
-    assert r.returncode == code, (r.args, r.stdout, r.stderr)
-    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr, (r.args, r.stderr)
-    return r.stderr.rstrip("\n")
+from checks import one_error_line, run_here
+from memdiff import kernels
 
 
 SOLVE = ("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "0.1", "--dt", "0.01", "--n-cells", "20",
@@ -117,7 +91,7 @@ ISSUE_17 = {
 def test_the_values_of_issue_17_are_refused_in_one_line_naming_the_option(name, tmp_path):
     options, message = ISSUE_17[name]
     r = run_here(*_with(SOLVE, **options), cwd=tmp_path)
-    line = _one_error_line(r)
+    line = one_error_line(r)
     assert re.fullmatch(r"memdiff solve: error: .*", line) and re.search(message, line), line
     assert not (tmp_path / "o.nc").exists()
 
@@ -166,7 +140,7 @@ def test_params_refuses_inputs_whose_derived_numbers_are_not_finite(args, named,
     """``memdiff params --R 1e308 --L 1e-308`` printed Da nan (and a subnormal beta) with exit 0;
     --L 1e200 and 1e-200 ended in OverflowError and ZeroDivisionError tracebacks."""
     r = run_here("params", *args)
-    line = _one_error_line(r)
+    line = one_error_line(r)
     assert re.fullmatch(r"memdiff params: error: the inputs .* give .*, not a finite number in \[2.2e-308, 1.8e\+308\] "
                         r"\(a normal double\); rescale the units", line), line
     assert named in line and re.search(what, line), line
@@ -256,7 +230,7 @@ def test_solve_options_at_odd_values_answer_in_one_line_or_with_a_unit_mass_file
             assert info.returncode == 0 and info.stderr == "", (argv, info.stderr)
             outcomes["solved"] += 1
         else:
-            line = _one_error_line(r)
+            line = one_error_line(r)
             assert line.startswith(("memdiff solve: error: ", "usage: ")), (argv, line)
             assert not out.exists(), argv
             outcomes["refused"] += 1
