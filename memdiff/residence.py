@@ -115,18 +115,7 @@ def _one_minus_exp_over(z: np.ndarray, e: np.ndarray | None = None) -> np.ndarra
 
 def _gauss_pair(s: np.ndarray, T: np.ndarray, w: np.ndarray):
     r"""The Gauss sums :math:`\sum_j w_j (1 - e^{-sT_j})/s` and :math:`\sum_j w_j e^{-sT_j}` for each s,
-    with one exponential per (s, node): a compiled loop (:mod:`memdiff._gauss_sums`: the entries of
-    :func:`_gauss_pair_numpy` to an ulp or two, summed in another order), that NumPy version under
-    NUMBA_DISABLE_JIT=1."""
-    from . import _gauss_sums  # imports numba: on first use, so that `import memdiff` stays light
-
-    if _gauss_sums.JIT:
-        return _gauss_sums.gauss_pair(s, T, w)
-    return _gauss_pair_numpy(s, T, w)
-
-
-def _gauss_pair_numpy(s: np.ndarray, T: np.ndarray, w: np.ndarray):
-    """:func:`_gauss_pair` by NumPy: the entries as an (s, node) matrix, the sums by matrix products."""
+    with one exponential per (s, node)."""
     z = np.outer(s, T)
     with np.errstate(over="ignore", invalid="ignore"):
         e = np.exp(-z)

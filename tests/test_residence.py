@@ -14,10 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import subprocess
-import sys
-import textwrap
 
 import mpmath as mp
 import numpy as np
@@ -616,81 +612,3 @@ BAD = [
 def test_bad_inputs_are_refused_with_the_argument_named(call, error, match):
     with pytest.raises(error, match=match):
         call()
-
-
-# -- the drum law's compiled Gauss sums (memdiff._gauss_sums) against their NumPy twin -------------
-
-#: measured (2026-12): <= 3e-15 of the sum of |terms| (~sqrt(n) eps: the summation order differs from BLAS's)
-GAUSS_SUMS_TOL = 1e-13
-
-
-def _assert_gauss_sums_agree(got, s, T, w):
-    """(φ, ψ) ``got`` against residence._gauss_pair_numpy: non-finite in the same entries, elsewhere
-    within GAUSS_SUMS_TOL of each sum of |terms| (plus the smallest normal double: subnormal terms
-    round on a coarser grid)."""
-    z = np.outer(s, T)
-    with np.errstate(over="ignore", invalid="ignore"):
-        e = np.exp(-z)
-        scales = (np.abs(residence._one_minus_exp_over(z, e) * T) @ np.abs(w), np.abs(e) @ np.abs(w))
-    for value, ref, scale in zip(got, residence._gauss_pair_numpy(s, T, w), scales):
-        finite = np.isfinite(ref)
-        np.testing.assert_array_equal(np.isfinite(value), finite)
-        bound = GAUSS_SUMS_TOL * scale[finite] + np.finfo(float).tiny
-        assert np.all(np.abs(value - ref)[finite] <= bound), np.max(np.abs(value - ref)[finite] / bound)
-
-
-@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT") == "1", reason="NUMBA_DISABLE_JIT=1: the loops as Python take minutes "
-                    "here (test_gauss_sums_without_the_jit runs them on a few points)")
-def test_compiled_gauss_sums_match_numpy_on_the_drum_law(monkeypatch):
-    """The (s, nodes, weights) of the drum law's transforms along Bromwich lines (fig6's real parts and
-    moduli), then random s over 12 decades in both half-planes, where e^{-sT} overflows (glibc's cexp
-    stays finite up to |e^{-sT}| ~ 1e308 past exp's overflow: the same entries non-finite) or underflows."""
-    from memdiff import _gauss_sums
-
-    law = LAWS["tumbler_km05"]  # fig6's drum
-    calls = []
-    real = residence._gauss_pair
-    monkeypatch.setattr(residence, "_gauss_pair", lambda s, T, w: calls.append((s, T, w)) or real(s, T, w))
-    y = np.logspace(-3, 3, 40)
-    s = (np.array([0.0045, 0.3, 100.0])[:, None] + 1j * np.concatenate([-y[::-1], y])).ravel()
-    law.laplace_survival(s)
-    assert len(calls) > 3 and max(T.size for _, T, _ in calls) > law._base[0].size  # subdivided rules too
-    for s, T, w in calls:
-        _assert_gauss_sums_agree(_gauss_sums.gauss_pair(s, T, w), s, T, w)
-    rng = np.random.default_rng(11)
-    s = 10 ** rng.uniform(-8, 4, 3000) * np.exp(1j * rng.uniform(-np.pi, np.pi, 3000))
-    edge = -rng.uniform(700.0, 2200.0, 400) / law.t_range[1]  # -Re(sT) around 709 and 1418: glibc's scaling
-    s = np.concatenate([s, edge + 1j * rng.normal(0.0, 30.0, 400), edge + 0j, edge - 0j, [0.0, 1e-300, 2e6j]])
-    for T, w in (law._base, max(((T, w) for _, T, w in calls), key=lambda c: c[0].size)):
-        got = _gauss_sums.gauss_pair(s, T, w)
-        assert 0 < np.sum(~np.isfinite(got[1])) < s.size
-        _assert_gauss_sums_agree(got, s, T, w)
-    assert _gauss_sums.gauss_pair(s[:0], *law._base)[0].shape == (0,)
-
-
-#: small and large moduli, both half-planes, one row overflowing (-Re(sT) > 1418 at the longest T)
-NO_JIT_S = np.array([1e-7, 0.01 + 0.5j, 3.0 - 40.0j, 100.0 + 800.0j, -50.0 + 3.0j, -2000.0 + 1.0j])
-
-
-def test_gauss_sums_without_the_jit(tmp_path):
-    """NUMBA_DISABLE_JIT=1: the transforms take the NumPy twin (bit for bit), and the loops still run
-    as Python (slowly) with the same sums."""
-    code = textwrap.dedent(f"""
-        import numpy as np
-        from memdiff import _gauss_sums, residence
-        from memdiff.params import TumblerParameters
-        T, w = residence.TumblerBed.from_parameters(TumblerParameters.khan_morris_2005())._base
-        s = np.array({NO_JIT_S.tolist()!r})
-        ref = residence._gauss_pair_numpy(s, T, w)
-        same = all(np.array_equal(a, b, equal_nan=True) for a, b in zip(residence._gauss_pair(s, T, w), ref))
-        with np.errstate(all="ignore"):
-            np.save("got.npy", np.array(_gauss_sums.gauss_pair(s, T, w)))
-        print(_gauss_sums.JIT, same)
-    """)
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == ["False", "True"]
-    got = np.load(tmp_path / "got.npy")
-    assert not np.all(np.isfinite(got))
-    _assert_gauss_sums_agree(tuple(got), NO_JIT_S, *LAWS["tumbler_km05"]._base)
