@@ -37,7 +37,7 @@ import math
 import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import ClassVar
 
 import numpy as np
@@ -216,10 +216,15 @@ def _shaped(values: np.ndarray, shape: tuple) -> np.ndarray:
     return values.reshape(shape)[()]
 
 
+@lru_cache(maxsize=16)
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre nodes and weights on [0, 1]."""
+    """Gauss–Legendre nodes and weights on [0, 1], read-only: computed once per n (``leggauss`` was
+    a fifth of the drum law's transforms, called for every subdivision)."""
     x, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (x + 1.0), 0.5 * w
+    x, w = 0.5 * (x + 1.0), 0.5 * w
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
 
 
 # -- the contract -------------------------------------------------------------------
