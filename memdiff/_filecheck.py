@@ -34,6 +34,11 @@ def quote(value) -> str:
     return text if len(text) <= _QUOTE else text[:_QUOTE - 3] + "..."
 
 
+#: the ints a file stores as a kernel parameter (NumPy's int64, so that a kernel may use them in
+#: arrays); :func:`memdiff.kernels.registry.stored_params` writes no other
+STORED_INT_RANGE = (-2**63, 2**63)
+
+
 class Fields:
     """Checks of one file's fields; ``where`` starts each message, e.g. ``"'run.ckpt': checkpoint field"``."""
 
@@ -108,10 +113,9 @@ class Fields:
 
     def numbers(self, name: str, value, rule: str = "a table of names and finite numbers") -> dict:
         """A dict of str -> a finite float, an int in int64's range, or a bool, each kept as its type
-        (a kernel's parameters as :func:`memdiff.kernels.registry.stored_params` writes them: JSON
+        (a kernel's parameters as :func:`memdiff.kernels.registry.stored_params` writes them, ints in
+        :data:`STORED_INT_RANGE`: JSON
         tells an int from a float by its point or exponent; files written before stored floats only)."""
-        from .kernels.registry import STORED_INT_RANGE
-
         if not isinstance(value, dict):
             self.fail(name, rule, value)
         out = {}

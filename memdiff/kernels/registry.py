@@ -141,13 +141,9 @@ def name_of(kernel: MemoryKernel) -> str:
     raise ValueError(f"kernel {kernel!r} is not registered: register its class to save or reload it")
 
 
-#: the ints a file stores as a kernel parameter (NumPy's int64, so that a kernel may use them in arrays)
-STORED_INT_RANGE = (-2**63, 2**63)
-
-
 def stored_params(kernel: MemoryKernel, what: str) -> dict:
     """``kernel.params`` as a file stores them, each keeping its type: a ``bool`` (NumPy's too), an
-    ``int`` (any integral type, NumPy's too, in :data:`STORED_INT_RANGE`) or a finite ``float``
+    ``int`` (any integral type, NumPy's too, in ``memdiff._filecheck.STORED_INT_RANGE``, int64's) or a finite ``float``
     (``float`` and NumPy's float64). JSON writes them as ``true``/``false``, an integer and a number
     with a point or an exponent, and reading gives the same types back, so a kernel that checks its
     ``n: int`` is re-created as it was given (files written before stored every parameter as a float,
@@ -155,7 +151,7 @@ def stored_params(kernel: MemoryKernel, what: str) -> dict:
     written: ``"checkpoint"``, ``"path"``), the kernel and the parameter: a ``TypeError`` for another
     type (a float32 would come back as a float64, a string not at all), a ``ValueError`` for an int out
     of range or a float that is not finite (no reader takes those)."""
-    from .._filecheck import quote
+    from .._filecheck import STORED_INT_RANGE, quote
 
     name = name_of(kernel)
     out = {}
