@@ -40,7 +40,7 @@ def render(out, *, fmt: str = "png", quick: bool = False, names: Sequence[str] =
         Output directory (created if missing).
     fmt : {"png", "pdf"}
     quick : bool
-        Fewer terms, points and steps: the data take about 15 s instead of 30 s (most of it the
+        Fewer terms, points and steps: the data take about 6 s instead of 11 s (most of it the
         sixth figure's inversions for the drum's bed law); drawing
         (3-4 s per figure on two cores) is the same.
     names : sequence of str
