@@ -332,3 +332,29 @@ def test_a_parameter_the_data_cannot_see_gets_an_infinite_stderr():
     r = fit_msd(T, 2 * 0.7 * T * (1 + 0.01 * np.sin(T)), model=Blind, p0={"D": 1.0, "unused": 3.0})
     assert r.params["D"] == pytest.approx(0.7, rel=1e-2) and math.isfinite(r.stderr["D"])
     assert r.stderr["unused"] == math.inf
+
+
+def test_fit_profiles_with_a_residence_time_kernel_recovers_its_rates():
+    """A mobile-immobile kernel (Gamma(1/2) bed law, held fixed) fitted to noisy profiles at unequal
+    times: D and k within 3 standard errors and an adequate chi-square. The data are the space-discrete
+    problem solved exactly in time by Laplace inversion of each DCT mode (no time stepping, no fitted
+    sum). Before, such a kernel was taken for a 'product' one (refused unequal times), and then the
+    Jacobian differenced the fitted sum's 1e-8 jitter: D came out 13 standard errors off here."""
+    from memdiff import residence
+    from memdiff.exact import laplace_modes
+
+    bed = residence.Gamma(0.5, 0.05)
+    truth = kernels.MobileImmobile(D=1.0, k=20.0, bed=bed)
+    c0 = np.where(np.abs(GRID.z) < 0.2, 2.5, 0.0)
+    t = np.array([0.02, 0.05, 0.1, 0.2])
+    clean = np.array([semi_discrete(c0, GRID.n_cells, GRID.L, tt, lambda x, tt: laplace_modes(truth, x, [tt])[0])
+                      for tt in t])
+    rng = np.random.default_rng(3)
+    noise = 0.01 * clean.max()
+    data = clean + noise * rng.standard_normal(clean.shape)
+    r = fit_profiles(GRID.z, t, data, model=kernels.MobileImmobile(D=0.6, k=10.0, bed=bed), c0=c0, sigma=noise)
+    assert r.kernel().bed is bed and r.free == ("D", "k")
+    for name, value in {"D": 1.0, "k": 20.0}.items():
+        assert abs(r.params[name] - value) <= 3 * r.stderr[name], (name, r.params[name], r.stderr[name])
+    assert r.stderr["D"] < 0.05 and r.stderr["k"] < 2.0  # the rates are determined, not just covered
+    assert r.p_value > 1e-3, r.p_value

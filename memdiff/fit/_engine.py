@@ -126,13 +126,15 @@ def p_value_chi2(chi2: float, dof: int) -> float:
 
 
 def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, starts, max_nfev=None,
-                      labels=None) -> FitResult:
+                      labels=None, diff_step=None) -> FitResult:
     r"""Fit ``forward(theta: dict) -> array like y`` to ``y`` from each of ``starts`` (dicts); keep the best.
 
     With ``sigma`` the fit's :math:`\chi^2` is tested against :math:`\chi^2_{n-p}` (``p_method``
     ``"chi2"``, the covariance taken as known); without it the noise level is estimated from the
     residuals and nothing is left to test (``p_value`` NaN, ``p_method`` ``"none"``). ``labels``
-    name the data points (flattened order) in warnings and verdicts."""
+    name the data points (flattened order) in warnings and verdicts. ``diff_step`` is the relative
+    step of the finite-difference Jacobian (scipy's default, ~1.5e-8, when None): a forward model
+    that is smooth only to a tolerance (a fitted sum of exponentials) needs a step well above it."""
     if scale not in SCALES:
         raise ValueError(f"scale must be one of {', '.join(map(repr, SCALES))}, got {scale!r}")
     shape = y.shape
@@ -187,12 +189,13 @@ def least_squares_fit(model: Model, forward, y, *, kind, sigma, scale, fixed, st
     if len(points) > SCREEN_ABOVE:
         # many starts (the basins of Jeffreys' surface): a few iterations from each, then the best
         # two to convergence; a flat valley (non-identifiable data) no longer costs every start in full
-        screened = [least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=SCREEN_NFEV * (len(free) + 1))
+        screened = [least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=SCREEN_NFEV * (len(free) + 1),
+                                  diff_step=diff_step)
                     for u0 in points]
         points = [r.x for r in sorted(screened, key=lambda r: r.cost)[:SCREEN_KEEP]]
     best = None
     for u0 in points:
-        res = least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=max_nfev)
+        res = least_squares(residual, u0, method="trf", x_scale="jac", max_nfev=max_nfev, diff_step=diff_step)
         if best is None or res.cost < best.cost:
             best = res
     theta, dtheta = theta_of(best.x)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _validate
+from .. import _validate, quadrature, schemes
 from ..grid import Grid
 from ..kernels import MemoryKernel
 from ..solver import solve
@@ -119,7 +119,9 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
     def forward(theta):
         kern = mod.cls(**mod.constants, **theta)
         rl = kern.riemann_liouville
-        uniform = rl is None and kern.exponential_sum() is None and kern.time_change is None  # 'product'
+        # equal steps only for a scheme that needs them (gl, product: e.g. a delayed bed law); a
+        # residence-time kernel with a completely monotone bed runs 'exponential' on a fitted sum, graded
+        uniform = rl is None and not schemes.select(kern).graded
         grading = 1.0 if rl is None else min(max((2.0 - rl.alpha) / rl.alpha, 1.0), 3.0)
         tg, idx = _time_grid(tau, substeps, grading, uniform)
         scheme = "l1" if rl is not None else None
@@ -128,8 +130,15 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
 
     if max_nfev is not None:
         max_nfev = _validate.positive_int("max_nfev", max_nfev)
+    # a residence-time kernel runs on a sum of exponentials fitted to it at each evaluation, exact only
+    # to its tolerance: differences over scipy's default step (1.5e-8 relative) would be that jitter
+    # (measured: a derivative 8% off at 1e-8, 1% at 1e-6); a step of sqrt(tol) leaves ~sqrt(tol) of each
+    diff_step = None
+    kern = mod.cls(**mod.constants, **starts[0])
+    if kern.riemann_liouville is None and schemes.select(kern) is schemes.NaturalExponentialScheme:
+        diff_step = float(np.sqrt(quadrature.fitted.DEFAULT_TOL))
     return least_squares_fit(mod, forward, data, kind="profiles", sigma=sigma, scale=scale, fixed=fixed,
-                             starts=starts, max_nfev=max_nfev)
+                             starts=starts, max_nfev=max_nfev, diff_step=diff_step)
 
 
 def _msd_of(grid, start, data, tau):
