@@ -67,7 +67,9 @@ def fit_profiles(z, t, c, *, model, c0=None, sigma=None, p0=None, fixed=None, L=
     c : array_like, shape (n_t, n_z)
         Concentrations (cell averages) at ``t``.
     model : str, kernel class or instance
-        As in :func:`fit_msd`.
+        As in :func:`fit_msd`. A residence-time kernel is passed as an instance, e.g.
+        ``kernels.MobileImmobile(D=0.5, k=10, bed=residence.Gamma(0.5, 0.05))``: its numbers are
+        fitted from there, its bed law is held fixed.
     c0 : array_like (n_z,) or callable, optional
         The profile at time 0; then every row of ``c`` is fitted. Without it, ``c[0]`` is the
         initial profile at ``t[0]`` and rows 1.. are fitted.
