@@ -37,6 +37,8 @@ def quote(value) -> str:
 #: the ints a file stores as a kernel parameter (NumPy's int64, so that a kernel may use them in
 #: arrays); :func:`memdiff.kernels.registry.stored_params` writes no other
 STORED_INT_RANGE = (-2**63, 2**63)
+#: the bed laws of :mod:`memdiff.residence` a file stores as a kernel parameter, by their numbers
+STORED_LAWS = ("Exponential", "Gamma", "Deterministic", "MittagLeffler", "TemperedPowerLaw", "TumblerBed")
 
 
 class Fields:
@@ -123,9 +125,28 @@ class Fields:
         for key, v in value.items():
             if isinstance(v, bool) or (isinstance(v, int) and lo <= v < hi) or (isinstance(v, float) and math.isfinite(v)):
                 out[key] = v
+            elif isinstance(v, dict) and "law" in v:
+                out[key] = self._law(name, key, v)
             else:  # NaN, inf, a JSON integer of 400 digits, a string, a list
                 raise self.error(name, rule, f"{key!r}: {quote(v)}")
         return out
+
+    def _law(self, name: str, key: str, stored: dict):
+        """The bed law ``{"law": "Gamma", "shape": 0.5, "mean": 0.05}`` stands for (one of
+        :data:`STORED_LAWS`, its own numbers, each finite), built by its class, which checks them."""
+        from . import residence
+
+        rule = f"a bed law {{\"law\": one of {', '.join(STORED_LAWS)}, its parameters: finite numbers}}"
+        law = stored.get("law")
+        if law not in STORED_LAWS:
+            raise self.error(name, rule, f"{key!r}: {quote(stored)}")
+        numbers_ = {k: v for k, v in stored.items() if k != "law"}
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in numbers_.values()):
+            raise self.error(name, rule, f"{key!r}: {quote(stored)}")
+        try:
+            return getattr(residence, law)(**numbers_)
+        except (TypeError, ValueError, ArithmeticError) as exc:
+            raise self.error(name, rule, f"{key!r}: {quote(stored)} ({exc})") from None
 
     def array(self, name: str, arr: np.ndarray, *, shape: tuple, finite: bool = True, rule: str | None = None) -> np.ndarray:
         """A float64 array of exactly ``shape``, finite unless ``finite=False``; returned native and C-ordered."""

@@ -23,6 +23,11 @@ normalised on the grid, so either has mass 1 on any grid. Its warnings are one l
 first step: e.g. the O(N²) weights of ``l1``) or any other command is one line and exit code
 130, like Ctrl-C during the steps.
 
+A kernel with a bed residence-time law (``mobile_immobile``) takes it with ``--bed LAW:NAME=VALUE,...``
+(a law of :mod:`memdiff.residence` by its numbers, e.g. ``gamma:shape=0.5,mean=0.05``) or ``--bed drum``
+(the Khan & Morris drum's geometric law); files and checkpoints keep it, so ``info``, ``msd`` and
+``--resume`` need nothing more.
+
 ``memdiff msd`` on a file with fewer than 3 saved times prints its table (the local exponent
 column is then NaN) and one warning line saying why; the moments' own warnings (a field without
 mass) are one line each too.
@@ -114,6 +119,65 @@ def _param(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"--param {name}: not a number: {value!r}") from None
 
 
+#: ``--bed`` names: the bed laws a file can store, lower case, and ``drum`` (the Khan-Morris drum's own)
+_BED_HELP = ("a bed residence-time law for a kernel that takes one (mobile_immobile): LAW:NAME=VALUE,... with LAW one "
+             "of exponential (mean), gamma (shape, mean), deterministic (tau), mittagleffler (gamma, tau), "
+             "temperedpowerlaw (gamma, tau, cutoff), tumblerbed (R, omega, phi, delta0); or drum, the geometric law "
+             "of the Khan & Morris (2005) drum (memdiff params)")
+
+
+def _bed(text: str):
+    """``--bed LAW:NAME=VALUE,...`` (or ``drum``) as ``(law name, {name: value})``, checked for form
+    here; the law itself is built (and its numbers checked) when the run is set up."""
+    from ._filecheck import STORED_LAWS
+
+    law, _, rest = text.strip().partition(":")
+    names = {n.lower(): n for n in STORED_LAWS}
+    if law.lower() == "drum" and not rest:
+        return "drum", {}
+    if law.lower() not in names:
+        raise argparse.ArgumentTypeError(f"--bed takes LAW:NAME=VALUE,... with LAW one of {', '.join(names)} (or "
+                                         f"drum), got {text!r}")
+    values = {}
+    for item in filter(None, (i.strip() for i in rest.split(","))):
+        name, sep, value = item.partition("=")
+        try:
+            number = float(value) if sep and name else None
+        except ValueError:
+            number = None
+        if number is None:
+            raise argparse.ArgumentTypeError(f"--bed {law}: takes NAME=VALUE numbers separated by commas, got {item!r}")
+        if name in values:
+            raise argparse.ArgumentTypeError(f"--bed {law}: {name} is given twice")
+        values[name.strip()] = number
+    return names[law.lower()], values
+
+
+def _bed_law(spec):
+    """The :mod:`memdiff.residence` law of a parsed ``--bed``, or a ValueError naming ``--bed``."""
+    from . import residence
+
+    name, values = spec
+    if name == "drum":
+        from .params import TumblerParameters
+
+        return residence.TumblerBed.from_parameters(TumblerParameters.khan_morris_2005())
+    import dataclasses
+
+    cls = getattr(residence, name)
+    takes = [f.name for f in dataclasses.fields(cls) if f.init]
+    missing = [n for n in takes if n not in values]
+    unknown = [n for n in values if n not in takes]
+    if missing or unknown:
+        problems = ([f"missing: {', '.join(missing)}"] if missing else []) + (
+            [f"unknown: {', '.join(unknown)}"] if unknown else [])
+        raise ValueError(f"--bed {name.lower()} takes {', '.join(takes)}; {'; '.join(problems)}")
+    try:
+        return cls(**values)
+    except (TypeError, ValueError, ArithmeticError) as exc:
+        raise ValueError(f"--bed {name.lower()}: {exc}") from None
+
+
 def _every(text: str) -> int | float:
     """``--checkpoint-every``: digits count steps, a decimal number seconds."""
     text = text.strip()
@@ -134,6 +198,11 @@ def _summary_line(cls) -> str:
 
 
 def _bounds(cls, name: str) -> str:
+    import dataclasses
+
+    types = {f.name: f.type for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else {}
+    if "ResidenceLaw" in str(types.get(name, "")):
+        return f"{name} (a bed law: --bed LAW:NAME=VALUE,...)"
     lo, hi = getattr(cls, "parameter_bounds", {}).get(name, (float("-inf"), float("inf")))
     if lo == float("-inf") and hi == float("inf"):
         return name
@@ -160,8 +229,8 @@ def _cmd_kernels(args: argparse.Namespace) -> int:
 
 
 #: options that define a new run (a resumed run takes them from its checkpoint)
-_RUN_OPTIONS = ("kernel", "param", "t_final", "dt", "n_steps", "grading", "n_cells", "L", "ic", "ell", "scheme", "tol",
-                "n_saves")
+_RUN_OPTIONS = ("kernel", "param", "bed", "t_final", "dt", "n_steps", "grading", "n_cells", "L", "ic", "ell", "scheme",
+                "tol", "n_saves")
 
 
 def _option(name: str) -> str:
@@ -356,12 +425,17 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         if name in params:
             raise ValueError(f"--param {name} is given twice ({params[name]:g} and {value:g})")
         params[name] = value
+    if args.bed is not None:
+        if "bed" in params:
+            raise ValueError("--param bed: a bed law is given with --bed LAW:NAME=VALUE,..., not as a number")
+        params["bed"] = _bed_law(args.bed)
     with _OneLineWarnings("solve"):
         try:
             try:
                 kernel = kernels.get(args.kernel, **params)
             except TypeError as exc:  # a missing or unknown parameter
-                raise TypeError(f"{exc} (give them with --param NAME=VALUE)") from None
+                bed = "; a bed law with --bed" if "bed" in str(exc) else ""
+                raise TypeError(f"{exc} (give them with --param NAME=VALUE{bed})") from None
             kw, n_steps = _step_options(args)
             grid = Grid(args.n_cells, L=1.0 if args.L is None else args.L)
             c0 = _initial_field(args.ic, args.ell, grid)
@@ -706,6 +780,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve with any registered kernel; the result is a self-describing NetCDF file.")
     s.add_argument("--kernel", help="registry name (see 'memdiff kernels')")
     s.add_argument("--param", type=_param, action="append", metavar="NAME=VALUE", help="kernel parameter, repeatable")
+    s.add_argument("--bed", type=_bed, metavar="LAW:NAME=VALUE,...", help=_BED_HELP)
     s.add_argument("--t-final", type=float)
     steps = s.add_mutually_exclusive_group()
     steps.add_argument("--dt", type=float)

@@ -367,3 +367,57 @@ def test_info_prints_the_version_recorded_in_the_file(tmp_path):
     assert "  written by memdiff 0.0.1-test; solve took " in r.stdout, r.stdout
     r = run_here("info", path)
     assert f"  written by memdiff {memdiff.__version__}; " in r.stdout
+
+
+# --- bed laws on the command line ----------------------------------------------------------------
+
+def test_solve_with_a_bed_law_writes_the_run_the_api_gives(tmp_path):
+    """`--bed gamma:shape=0.5,mean=0.05` builds residence.Gamma(0.5, 0.05) for mobile_immobile (which
+    the command line could not run: its bed "needs --param", which takes numbers only); the file
+    holds that kernel and the field the API computes from the same initial state, bit for bit."""
+    from memdiff import residence
+
+    out = tmp_path / "mi.nc"
+    r = run_here("solve", "--kernel", "mobile_immobile", "--param", "D=1", "--param", "k=20", "--bed",
+                 "gamma:shape=0.5,mean=0.05", "--t-final", "0.1", "--dt", "1e-3", "--n-cells", "40", "--n-saves", "5",
+                 "--out", out, "--no-progress")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    back = memdiff.load(out)
+    kern = kernels.MobileImmobile(1.0, 20.0, residence.Gamma(0.5, 0.05))
+    assert back.kernel == kern
+    ref = memdiff.solve(kern, back.grid, back.c[0], t_final=0.1, dt=1e-3, save_at=back.t)
+    np.testing.assert_array_equal(back.c, ref.c)
+    r = run_here("kernels")
+    assert "parameters: D > 0, k > 0, bed (a bed law: --bed LAW:NAME=VALUE,...)" in r.stdout
+
+
+@pytest.mark.parametrize("extra, message", [
+    ((), r"kernel 'mobile_immobile' needs parameters D, k, bed; missing: bed \(give them with --param NAME=VALUE; a bed "
+         r"law with --bed\)"),
+    (("--bed", "weibull:k=1"), r"argument --bed: --bed takes LAW:NAME=VALUE,\.\.\. with LAW one of exponential, gamma, .*"
+                               r"got 'weibull:k=1'"),
+    (("--bed", "gamma:shape=x"), r"argument --bed: --bed gamma: takes NAME=VALUE numbers separated by commas, got "
+                                 r"'shape=x'"),
+    (("--bed", "gamma:shape=-1,mean=0.05"), r"--bed gamma: shape must be a finite number > 0, got -1.0"),
+    (("--bed", "gamma:shape=0.5"), r"--bed gamma takes shape, mean; missing: mean"),
+    (("--bed", "gamma:shape=0.5,mean=1,scale=2"), r"--bed gamma takes shape, mean; unknown: scale"),
+    (("--bed", "gamma:shape=1,shape=2"), r"argument --bed: --bed gamma: shape is given twice"),
+])
+def test_a_bad_bed_law_is_one_line_naming_bed(tmp_path, extra, message):
+    r = run_here("solve", "--kernel", "mobile_immobile", "--param", "D=1", "--param", "k=20", *extra, "--t-final", "0.1",
+                 "--dt", "1e-2", "--n-cells", "20", "--out", tmp_path / "x.nc")
+    line = one_error_line(r)
+    assert re.fullmatch(r"memdiff solve: error: " + message, line), line
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_resume_takes_the_bed_law_from_its_checkpoint(tmp_path):
+    args = ("solve", "--kernel", "mobile_immobile", "--param", "D=1", "--param", "k=20", "--bed", "exponential:mean=0.5",
+            "--t-final", "0.05", "--dt", "1e-3", "--n-cells", "20", "--out", tmp_path / "a.nc", "--checkpoint",
+            tmp_path / "a.ckpt", "--checkpoint-every", "10", "--no-progress")
+    assert run_here(*args).returncode == 0
+    r = run_here("solve", "--resume", tmp_path / "a.ckpt", "--bed", "exponential:mean=1", "--out", tmp_path / "b.nc")
+    assert one_error_line(r) == "memdiff solve: error: --resume takes the run from its checkpoint: drop --bed"
+    r = run_here("solve", "--resume", tmp_path / "a.ckpt", "--out", tmp_path / "b.nc", "--no-progress")
+    assert r.returncode == 0, r.stderr
+    assert memdiff.load(tmp_path / "b.nc").kernel == memdiff.load(tmp_path / "a.nc").kernel

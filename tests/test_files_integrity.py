@@ -452,3 +452,75 @@ def test_the_checkpoint_write_and_read_limits_agree():
     from memdiff import io
 
     assert _checkpoint.MAX_CONFIG_CHARS >= io.MAX_PARAMS_CHARS + 4096 + 1000
+
+
+# -- bed laws as kernel parameters --------------------------------------------------------------
+
+def _beds():
+    from memdiff import residence
+
+    return [residence.Gamma(0.5, 0.05), residence.Exponential(0.1), residence.Deterministic(0.05),
+            residence.MittagLeffler(0.6, 0.01), residence.TemperedPowerLaw(0.6, 0.01, 1.0)]
+
+
+@pytest.mark.filterwarnings("ignore:the Fourier-series:RuntimeWarning")  # the atoms of Deterministic, Empirical
+def test_a_residence_time_kernel_round_trips_through_a_file_with_its_bed_law(tmp_path):
+    """A mobile-immobile kernel could not be saved at all ("bed cannot be stored"): its bed law is
+    now stored by its numbers and rebuilt on load, so the file gives back the same kernel and field."""
+    for i, bed in enumerate(_beds()):
+        kern = kernels.MobileImmobile(1.0, 20.0, bed)
+        sol = memdiff.solve(kern, GRID, C0, t_final=0.05, dt=0.005)
+        back = memdiff.load(sol.save(tmp_path / f"run{i}.nc"))
+        assert back.kernel == kern and type(back.kernel.bed) is type(bed) and back.kernel.bed == bed
+        np.testing.assert_array_equal(back.c, sol.c)
+    stored = json.loads(xr.open_dataset(tmp_path / "run0.nc", engine="scipy").attrs["kernel_params"])
+    assert stored == {"D": 1.0, "k": 20.0, "bed": {"law": "Gamma", "shape": 0.5, "mean": 0.05}}
+
+
+def test_a_residence_time_kernel_resumes_bit_for_bit(tmp_path):
+    from memdiff import residence
+
+    kern = kernels.MobileImmobile(1.0, 20.0, residence.Gamma(0.5, 0.05))
+    ckpt = tmp_path / "run.ckpt"
+    memdiff.solve(kern, GRID, C0, t_final=0.1, dt=0.002, checkpoint=ckpt, checkpoint_every=7)
+    resumed = memdiff.resume(ckpt, checkpoint=tmp_path / "next.ckpt")
+    ref = memdiff.solve(kern, GRID, C0, t_final=0.1, dt=0.002)
+    assert resumed.kernel == kern and resumed.scheme == ref.scheme == "exponential"
+    assert np.array_equal(resumed.c, ref.c) and np.array_equal(resumed.t, ref.t)
+
+
+@pytest.mark.parametrize("bed, why", [
+    ({"law": "Empirical", "samples": 1.0}, "Empirical"),
+    ({"law": "os.system", "mean": 1.0}, "os.system"),
+    ({"law": "Gamma", "shape": -1.0, "mean": 0.05}, "shape"),
+    ({"law": "Gamma", "shape": "0.5", "mean": 0.05}, "'0.5'"),
+    ({"law": "Gamma", "shape": 0.5}, "mean"),
+    ({"law": "Gamma", "shape": 0.5, "mean": 0.05, "extra": 1.0}, "extra"),
+])
+def test_a_stored_bed_law_is_checked_when_read(tmp_path, bed, why):
+    """A stored law is one of memdiff's own, with its own finite numbers, which its class checks: one
+    line naming the file and kernel_params otherwise (and never a lookup of an arbitrary name)."""
+    from memdiff import residence
+
+    sol = memdiff.solve(kernels.MobileImmobile(1.0, 20.0, residence.Gamma(0.5, 0.05)), GRID, C0, t_final=0.02, dt=0.005)
+    variables, attrs = memdiff._netcdf.contents(sol)
+    attrs["kernel_params"] = json.dumps({"D": 1.0, "k": 20.0, "bed": bed})
+    del attrs["data_sha256"]  # the edit would be refused by the digest first: here the field's own check
+    path = tmp_path / "edited.nc"
+    memdiff._netcdf.write_netcdf3(path, variables, attrs)
+    with pytest.raises(ValueError) as info:
+        memdiff.load(path)
+    message = str(info.value)
+    assert "\n" not in message and "file attribute 'kernel_params'" in message and why in message, message
+
+
+@pytest.mark.filterwarnings("ignore:the Fourier-series:RuntimeWarning")  # the atoms of Deterministic, Empirical
+def test_a_bed_law_of_data_is_refused_when_written(tmp_path):
+    from memdiff import residence
+
+    bed = residence.Empirical(np.array([0.01, 0.02, 0.05]))
+    sol = memdiff.solve(kernels.MobileImmobile(1.0, 20.0, bed), GRID, C0, t_final=0.02, dt=0.005)
+    with pytest.raises(TypeError, match=r"^path: kernel 'mobile_immobile' parameter 'bed' = .*cannot be stored in a "
+                                        r"file: .*the bed laws Exponential, Gamma, .* of memdiff.residence$"):
+        sol.save(tmp_path / "run.nc")
+    assert not (tmp_path / "run.nc").exists()

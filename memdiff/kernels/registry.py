@@ -3,6 +3,7 @@ kernels discovered from the entry-point group ``memdiff.kernels``."""
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import numbers
@@ -150,14 +151,32 @@ def stored_params(kernel: MemoryKernel, what: str) -> dict:
     and read back so). Anything else is refused here, at write time, naming ``what`` (the argument
     written: ``"checkpoint"``, ``"path"``), the kernel and the parameter: a ``TypeError`` for another
     type (a float32 would come back as a float64, a string not at all), a ``ValueError`` for an int out
-    of range or a float that is not finite (no reader takes those)."""
-    from .._filecheck import STORED_INT_RANGE, quote
+    of range or a float that is not finite (no reader takes those). A bed law of
+    :mod:`memdiff.residence` whose parameters are numbers (``_filecheck.STORED_LAWS``: not
+    ``Empirical``, whose samples are data) is stored as ``{"law": "Gamma", "shape": 0.5, "mean": 0.05}``
+    and read back as that law."""
+    from .. import residence
+    from .._filecheck import STORED_INT_RANGE, STORED_LAWS, quote
 
     name = name_of(kernel)
     out = {}
     for key, value in kernel.params.items():
         where = f"{what}: kernel {name!r} parameter {key!r} = {quote(value)}"
-        if isinstance(value, (bool, np.bool_)):
+        if isinstance(value, residence.ResidenceLaw) and type(value).__name__ in STORED_LAWS:
+            # a bed law of numbers (not Empirical's samples): {"law": "Gamma", "shape": 0.5, "mean": 0.05}
+            law = type(value)
+            if getattr(residence, law.__name__, None) is not law:
+                raise TypeError(f"{where} ({law.__module__}.{law.__name__}) cannot be stored in a file: only memdiff's "
+                                f"own laws {', '.join(STORED_LAWS)} can")
+            fields = {f.name: getattr(value, f.name) for f in dataclasses.fields(value) if f.init}
+            stored = {"law": law.__name__}
+            for field_name, number in fields.items():
+                number = float(number)
+                if not math.isfinite(number):
+                    raise ValueError(f"{where} cannot be stored in a file: its {field_name} must be finite")
+                stored[field_name] = number
+            out[key] = stored
+        elif isinstance(value, (bool, np.bool_)):
             out[key] = bool(value)
         elif isinstance(value, numbers.Integral):
             lo, hi = STORED_INT_RANGE
@@ -170,5 +189,6 @@ def stored_params(kernel: MemoryKernel, what: str) -> dict:
             out[key] = float(value)
         else:
             raise TypeError(f"{where} ({type(value).__name__}) cannot be stored in a file: memdiff files keep int, float "
-                            "and bool parameters, each read back as its type")
+                            f"and bool parameters, each read back as its type, and the bed laws {', '.join(STORED_LAWS)} "
+                            "of memdiff.residence")
     return out
