@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate
+from .timegrid import check_memory
 
 __all__ = ["Grid"]
 
@@ -67,6 +68,8 @@ class Grid:
             raise ValueError(f"L must be a finite number in [{lo:g}, {hi:g}], got {self.L!r}: beyond it dz² or 1/dz² "
                              "(every flux and implicit coefficient divides by dz²) leaves the double range; rescale "
                              "lengths (the model is invariant under z -> z/L with D -> D/L²)")
+        # the centres and faces (16 n_cells bytes), against the memory limit before they are allocated
+        check_memory(f"n_cells = {n}: the grid's centres and faces", 16.0 * n + 8.0, "use fewer cells")
         object.__setattr__(self, "n_cells", n)
         object.__setattr__(self, "L", L)
         dz = 2.0 * L / n

@@ -232,3 +232,19 @@ def test_a_soe_range_beyond_1e100_is_refused():
     """Its build takes minutes (10-48 s at 1e100); graded grids of supported runs span 1e18 and more."""
     _refused(lambda: soe_approximation(0.5, 1e-120, 1.0),
              r"^dt must be >= t_final / 1e\+100 = 1e-100 for a sum of exponentials, got 1e-120")
+
+
+def test_a_grid_that_does_not_fit_is_refused_before_it_allocates(monkeypatch):
+    """Grid(10**8) allocated its 1.5 GiB of centres and faces before solve's memory check could refuse
+    the run: now it checks them against the limit first (tracemalloc: nothing of that size allocated)."""
+    monkeypatch.setenv("MEMDIFF_MEMORY_LIMIT", "1e8")
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"^n_cells = 100000000: the grid's centres and faces needs 1\.49 GiB, above "
+                                             r"the memory limit of 95\.4 MiB \(MEMDIFF_MEMORY_LIMIT = 1e\+08 bytes\); "
+                                             r"use fewer cells$"):
+            memdiff.Grid(10**8)
+        assert tracemalloc.get_traced_memory()[1] < 2**20
+    finally:
+        tracemalloc.stop()
+    assert memdiff.Grid(10**6).z.size == 10**6  # 16 MB: within that limit
