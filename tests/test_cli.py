@@ -34,6 +34,16 @@ def test_version_and_help():
     assert r.returncode == 0 and "params" in r.stdout
 
 
+def test_output_into_a_closed_pipe_stops_quietly():
+    """``memdiff kernels | head -0``: the reader is gone before the first line; memdiff stops with the
+    shell's SIGPIPE code and prints nothing (it printed "error: [Errno 32] Broken pipe", exit 2)."""
+    p = subprocess.Popen([sys.executable, "-m", "memdiff", "kernels"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the interpreter has started: its first write meets no reader
+    stderr = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141, stderr
+    assert stderr == ""
+
+
 def _rows(stdout):
     """``label -> value`` of the indented lines of ``memdiff params``."""
     return {label: float(value) for label, value in re.findall(r"^  (\S.*?) {2,}(\S+)$", stdout, re.MULTILINE)}

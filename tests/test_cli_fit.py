@@ -16,6 +16,7 @@ import pytest
 
 import memdiff
 from memdiff import cli
+from memdiff.cli import _fit
 from memdiff.fit import compare
 from memdiff.tracks import read_tracks, write_tracks
 
@@ -147,7 +148,7 @@ def test_the_fits_warnings_are_one_line_each_on_stderr_and_json_stays_clean(tmp_
 def test_nan_and_inf_are_null_in_json():
     value = {"a": math.nan, "b": [1.0, math.inf, -math.inf], "c": np.array([np.nan, 2.0]), "d": np.float64("nan"),
              "e": (np.int64(3), "x", None, True)}
-    clean = cli._finite(value)
+    clean = _fit._finite(value)
     assert clean == {"a": None, "b": [1.0, None, None], "c": [None, 2.0], "d": None, "e": [3, "x", None, True]}
     assert json.loads(json.dumps(clean, allow_nan=False)) == clean
 
