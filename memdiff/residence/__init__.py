@@ -42,7 +42,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from . import _validate
+from .. import _validate
 
 __all__ = [
     "ResidenceLaw",
@@ -596,7 +596,7 @@ class Empirical(ResidenceLaw):
 
 def _mittag_leffler(z, alpha, beta=1.0):
     # memdiff.exact imports the kernels, which import this module: imported when first needed
-    from .exact._mittag_leffler import mittag_leffler
+    from ..exact._mittag_leffler import mittag_leffler
 
     return mittag_leffler(z, alpha, beta)
 
