@@ -52,8 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _backend, _validate
-from .grid import Grid
+from .. import _backend, _validate
+from ..grid import Grid
 
 __all__ = ["ParticleSample", "ctrw", "fbm", "renewal", "sbm", "two_state"]
 
@@ -188,7 +188,7 @@ class ParticleSample:
         over the grains of ``species`` at each time
         (:func:`memdiff.analysis.displacement_moments`; ``covariance=True`` adds the MSD
         covariance across times that :func:`memdiff.fit.fit_msd` takes as ``sigma``)."""
-        from .analysis import displacement_moments
+        from ..analysis import displacement_moments
 
         mask = self._mask(species)
         d = self.displacement()
@@ -434,7 +434,7 @@ def renewal(n_particles, *, D, k, bed, t, L=1.0, x0=0.0, start="equilibrium", se
     is right-continuous). The laws' ``sample(n, rng)`` take the same Generator, so a seed gives
     the same grains.
     """
-    from . import residence
+    from .. import residence
 
     n = _validate.positive_int("n_particles", n_particles)
     D = _validate.positive("D", D)
