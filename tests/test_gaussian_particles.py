@@ -20,6 +20,7 @@ from scipy import stats
 import memdiff
 from memdiff import particles
 from memdiff.exact import fickian_pulse, heat_modes
+from memdiff.particles import _costs, gaussian
 
 K = 0.7
 N_SIGMA = 4.0
@@ -87,7 +88,7 @@ def chi2_p(sample, grid, probs):
 @pytest.mark.parametrize("times,pick", [(GRID, PICK_GRID), (IRREGULAR, PICK_IRREGULAR)], ids=["davies_harte", "cholesky"])
 def test_fbm_covariance(alpha, times, pick):
     u = np.unique(times[times > 0])
-    assert (particles._grid_step(u) is None) == (times is IRREGULAR)  # the path the id names
+    assert (gaussian._grid_step(u) is None) == (times is IRREGULAR)  # the path the id names
     sample = particles.fbm(40_000, alpha=alpha, K=K, t=times, L=math.inf, seed=11)
     assert max_cov_z(sample, pick, fbm_cov, alpha) <= N_SIGMA
 
@@ -130,7 +131,7 @@ def test_covariance_check_rejects_a_wrong_exponent():
 
 def test_the_embedding_check_can_fail(monkeypatch):
     """A row that is not a covariance (gamma(1) > gamma(0)) has negative circulant eigenvalues: refused."""
-    monkeypatch.setattr(particles, "_fgn_autocovariance", lambda alpha, k: np.where(np.asarray(k) == 1, 2.0, 1.0))
+    monkeypatch.setattr(gaussian, "_fgn_autocovariance", lambda alpha, k: np.where(np.asarray(k) == 1, 2.0, 1.0))
     with pytest.raises(RuntimeError, match="eigenvalue"):
         particles.fbm(10, alpha=1.5, K=K, t=GRID, L=math.inf, seed=1)
 
@@ -247,9 +248,13 @@ def test_seeds_reproduce(model, times):
 
 def test_blocks_do_not_change_the_law(monkeypatch):
     """Small blocks (many FFT rows and products per sample) give the same covariance law."""
-    monkeypatch.setattr(particles, "GAUSSIAN_BLOCK_VALUES", 200)
+    monkeypatch.setattr(_costs, "GAUSSIAN_BLOCK_VALUES", 200)
+    blocks, place = [], gaussian._place
+    monkeypatch.setattr(gaussian, "_place", lambda x, lo, *rest: (blocks.append(lo), place(x, lo, *rest))[1])
     for times, pick in ((GRID, PICK_GRID), (IRREGULAR, PICK_IRREGULAR)):
+        blocks.clear()
         sample = particles.fbm(20_001, alpha=1.5, K=K, t=times, L=math.inf, seed=20)
+        assert len(blocks) > 100  # the small blocks were used (one block with the default budget)
         assert max_cov_z(sample, pick, fbm_cov, 1.5) <= N_SIGMA
 
 
@@ -279,7 +284,7 @@ def test_all_times_zero():
 @pytest.mark.parametrize("alpha", [0.02, 0.5, 1.0, 1.37, 1.98])
 def test_fgn_autocovariance_against_mpmath(alpha):
     k = np.array([0, 1, 2, 7, 8, 9, 50, 1e3, 1e6, 1e9])
-    got = particles._fgn_autocovariance(alpha, k)
+    got = gaussian._fgn_autocovariance(alpha, k)
     mpmath.mp.dps = 50
     a = mpmath.mpf(alpha)
     for ki, g in zip(k, got):
@@ -291,7 +296,7 @@ def test_fgn_autocovariance_against_mpmath(alpha):
 @pytest.mark.parametrize("alpha", [0.02, 0.5, 1.0, 1.5, 1.98, 1.9999])
 @pytest.mark.parametrize("N", [1, 2, 7, 1000, 4096])
 def test_circulant_embedding_is_nonnegative(alpha, N):
-    lam = particles._davies_harte_eigenvalues(alpha, N)
+    lam = gaussian._davies_harte_eigenvalues(alpha, N)
     assert lam.shape == (2 * N,) and np.all(lam >= 0.0)
     # its trace is 2N gamma(0): the eigenvalues carry the whole variance
     assert lam.sum() == pytest.approx(2 * N, rel=1e-9)
@@ -299,7 +304,7 @@ def test_circulant_embedding_is_nonnegative(alpha, N):
 
 def test_fast_length():
     for n in [1, 2, 7, 11, 97, 1000, 4097, 1_000_003]:
-        m = particles._fast_length(n)
+        m = gaussian._fast_length(n)
         brute = next(k for k in range(n, 2 * n + 2) if _smooth(k))
         assert m == brute
 
@@ -357,7 +362,7 @@ def test_cholesky_cost_is_refused():
 @pytest.mark.parametrize("model,rate", [("fbm", "DAVIES_HARTE_RATE"), ("sbm", "SBM_RATE")])
 def test_slow_samples_warn_and_are_refused(model, rate, monkeypatch):
     gen = getattr(particles, model)
-    monkeypatch.setattr(particles, rate, 1.0)  # 100 grains x 16 times: minutes at one value per second
+    monkeypatch.setattr(_costs, rate, 1.0)  # 100 grains x 16 times: minutes at one value per second
     with pytest.warns(RuntimeWarning, match="min"):
         gen(10, alpha=1.5, K=K, t=GRID, L=math.inf, seed=1)
     with pytest.raises(ValueError, match="the limit is 10 min"):

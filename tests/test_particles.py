@@ -22,6 +22,7 @@ from memdiff.exact import (
     two_species_modes,
     two_species_pulse,
 )
+from memdiff.particles import _costs, memory_flux
 
 N_TERMS = 1000
 MODES = np.arange(N_TERMS + 1, dtype=float)
@@ -438,8 +439,8 @@ def test_free_line_takes_any_spread():
 
 
 def test_work_in_the_middle_band_warns(monkeypatch):
-    monkeypatch.setattr(particles, "TWO_STATE_WARN_EVENTS", 1e4)
-    monkeypatch.setattr(particles, "CTRW_WARN_EVENTS", 1e4)
+    monkeypatch.setattr(_costs, "TWO_STATE_WARN_EVENTS", 1e4)  # the budgets are read in _costs
+    monkeypatch.setattr(_costs, "CTRW_WARN_EVENTS", 1e4)
     with pytest.warns(RuntimeWarning, match=r"^two_state: about 1\.02e\+04 events \(100 grains x \(101 expected switches.*a smaller k"):
         particles.two_state(100, D=1.0, k=100.0, beta=1.0, t=[1.0], seed=0)
     with pytest.warns(RuntimeWarning, match=r"^ctrw: about .* events .*tau=None chooses 1000 jumps") as rec:
@@ -458,18 +459,19 @@ def test_loops_return_every_budget_events_and_the_result_does_not_depend_on_it(L
     ref_two = particles.two_state(300, D=1.5, k=4.0, beta=0.3, **kw)
     ref_ctrw = particles.ctrw(300, alpha=0.6, D_alpha=0.8, tau=1e-3, **kw)
     calls = []
-    real = particles._run_resumable
+    real = memory_flux._run_resumable
 
     def counting(loops, loop, size, budget, name):
         calls.append(name)
-        return real(loops, lambda state, b: (calls.append(b), loop(state, b))[1], size, budget, name)
+        return real(loops, lambda state, b: (calls.append(name), loop(state, b))[1], size, budget, name)
 
-    monkeypatch.setattr(particles, "TWO_STATE_CHUNK_EVENTS", 7)
-    monkeypatch.setattr(particles, "CTRW_CHUNK_EVENTS", 7)
-    monkeypatch.setattr(particles, "_run_resumable", counting)
+    monkeypatch.setattr(_costs, "TWO_STATE_CHUNK_EVENTS", 7)
+    monkeypatch.setattr(_costs, "CTRW_CHUNK_EVENTS", 7)
+    monkeypatch.setattr(memory_flux, "_run_resumable", counting)  # where two_state and ctrw look it up
     two = particles.two_state(300, D=1.5, k=4.0, beta=0.3, **kw)
     ctrw = particles.ctrw(300, alpha=0.6, D_alpha=0.8, tau=1e-3, **kw)
     assert len(calls) > 2000  # it really paused, many times
+    assert calls.count("two_state") > 400 and calls.count("ctrw") > 1000  # both loops did
     np.testing.assert_array_equal(two.x, ref_two.x)
     np.testing.assert_array_equal(two.mobile, ref_two.mobile)
     np.testing.assert_array_equal(ctrw.x, ref_ctrw.x)

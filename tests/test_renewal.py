@@ -23,6 +23,7 @@ import memdiff
 from memdiff import particles, residence
 from memdiff.exact import renewal_modes, two_species_modes
 from memdiff.params import TumblerParameters
+from memdiff.particles import _common, _costs
 
 N_MODES = 200  # the cell probabilities to ~1e-8 (1e-7 with 100 modes)
 P_MIN = 1e-3
@@ -389,10 +390,10 @@ def test_fold_is_the_loops_fold():
 
     L = 0.5
     y = np.array([0.0, 0.3, 0.5, 0.7, 1.5, 2.1, -0.7, -2.1, 1e6 + 0.2, -0.5, 1.0, 1.2])
-    x, reduced = particles._fold(y, L)
+    x, reduced = _common.fold(y, L)
     np.testing.assert_allclose(x, [_loops._fold(float(v), L, True) for v in y], rtol=0, atol=1e-9)
     assert np.all((-L <= reduced) & (reduced < 3 * L))
-    np.testing.assert_allclose(particles._fold(reduced, L)[0], x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(_common.fold(reduced, L)[0], x, rtol=0, atol=1e-9)
 
 
 # -- bad input --------------------------------------------------------------------------
@@ -456,7 +457,7 @@ def test_work_that_cannot_finish_is_refused_before_it_starts(monkeypatch):
     with pytest.raises(ValueError, match=r"^renewal: the rms displacement over the longest output interval"):
         particles.renewal(10, D=1e20, k=1.0, bed=residence.Exponential(1.0), t=[1.0])
     assert time.perf_counter() - start < 2.0
-    monkeypatch.setattr(particles, "RENEWAL_WARN_SECONDS", 1e-3)
+    monkeypatch.setattr(_costs, "RENEWAL_WARN_SECONDS", 1e-3)
     with pytest.warns(RuntimeWarning, match=r"^renewal: about .* events") as rec:
         particles.renewal(1000, D=1.0, k=1.0, bed=residence.Exponential(1.0), t=[10.0], seed=0)
     assert rec[0].filename == __file__
