@@ -40,9 +40,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from .. import figures as _figures  # light: no matplotlib until a figure is drawn
 from .._text import one_line, plain_text
 from .._version import __version__
-
 from . import _files, _fit, _solve
 from ._common import Parser, failure
 
@@ -76,8 +76,6 @@ def _cmd_params(args: argparse.Namespace) -> int:
         print(f"  {label:<{width}s} {value:.6g}")
     return 0
 
-
-from .. import figures as _figures  # noqa: E402  (light: no matplotlib until a figure is drawn)
 
 FIGURES = _figures.FIGURES  # what `memdiff figures` writes
 
