@@ -231,6 +231,20 @@ def test_kernel_parameters_are_named_when_missing_or_unknown(tmp_path):
     assert not (tmp_path / "x.nc").exists()
 
 
+def test_kernel_fractional_is_the_power_law_kernel_and_is_listed(tmp_path):
+    """``--kernel fractional``, the model's name in ``memdiff fit``, solves the power-law kernel: the
+    same field as ``--kernel power_law``, and the file records ``power_law``."""
+    common = ["--param", "D_alpha=1", "--param", "alpha=0.6", "--t-final", "0.1", "--dt", "0.01", "--n-cells", "20"]
+    for name in ("fractional", "power_law"):
+        r = run_here("solve", "--kernel", name, *common, "--out", tmp_path / f"{name}.nc")
+        assert r.returncode == 0, r.stderr
+    a, b = memdiff.load(tmp_path / "fractional.nc"), memdiff.load(tmp_path / "power_law.nc")
+    assert a.kernel == b.kernel == kernels.PowerLaw(D_alpha=1.0, alpha=0.6)
+    np.testing.assert_array_equal(a.c, b.c)
+    listing = run_here("kernels").stdout
+    assert "also named: fractional (--kernel fractional)" in listing.split("power_law", 1)[1].split("\n\n")[0]
+
+
 def test_a_new_run_needs_out_and_resume_needs_only_the_checkpoint(tmp_path):
     r = run_here("solve", "--kernel", "fickian", "--param", "D=1", "--t-final", "1", "--dt", "0.1", "--n-cells", "10")
     assert one_error_line(r) == "memdiff solve: error: a new run needs --out (or --resume CHECKPOINT to continue a saved one)"

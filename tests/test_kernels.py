@@ -31,6 +31,32 @@ def test_unknown_kernel_lists_available():
         kernels.get("fickian", D=1.0, k=2.0)
 
 
+def test_the_papers_word_fractional_names_the_power_law_kernel():
+    """``fractional`` (as the fits call the model of Eq. (25)) is the power-law kernel; it is an
+    alias, not a second registration, and a kernel registered under that name comes first."""
+    k = kernels.get("fractional", D_alpha=2.0, alpha=0.5)
+    assert k == kernels.PowerLaw(D_alpha=2.0, alpha=0.5) and kernels.name_of(k) == "power_law"
+    assert "fractional" not in kernels.available()
+    with pytest.raises(TypeError, match="^kernel 'fractional' needs parameters D_alpha, alpha"):
+        kernels.get("fractional", D=1.0)
+
+    @dataclass(frozen=True, repr=False)
+    class Mine(MemoryKernel):
+        name = "fractional"
+        D: float = 1.0
+
+        @property
+        def local_diffusivity(self):
+            return self.D
+
+    kernels.register(Mine)
+    try:
+        assert kernels.get_class("fractional") is Mine
+    finally:
+        kernels.unregister("fractional")
+    assert kernels.get_class("fractional") is kernels.PowerLaw
+
+
 def test_jeffreys_kernel_is_eq_mem_kernel():
     k = kernels.Jeffreys(D=1.5, k=4.0, beta=0.5)
     t = np.array([0.01, 0.3, 2.0])

@@ -112,7 +112,7 @@ def _bounds(cls, name: str) -> str:
 
 def _cmd_kernels(args: argparse.Namespace) -> int:
     from .. import kernels
-    from ..kernels.registry import parameter_names
+    from ..kernels.registry import ALIASES, parameter_names
 
     names = kernels.available()
     width = max(len(n) for n in names) + 2
@@ -122,6 +122,9 @@ def _cmd_kernels(args: argparse.Namespace) -> int:
         summary = _summary_line(cls)
         print(f"{name:<{width}s}{summary}" if summary else name)
         print(f"{'':<{width}s}parameters: {params}")
+        also = [alias for alias, target in ALIASES.items() if target == name and alias not in names]
+        if also:
+            print(f"{'':<{width}s}also named: {', '.join(also)} (--kernel {also[0]})")
     return 0
 
 

@@ -14,10 +14,15 @@ import numpy as np
 from .base import MemoryKernel
 
 __all__ = ["register", "unregister", "get", "get_class", "available", "name_of", "parameter_names", "stored_params",
-           "ENTRY_POINT_GROUP"]
+           "ENTRY_POINT_GROUP", "ALIASES"]
 
 ENTRY_POINT_GROUP = "memdiff.kernels"
 _REGISTRY: dict[str, type[MemoryKernel]] = {}
+#: the paper's words for its models, where the kernel is registered under another name:
+#: ``get("fractional", D_alpha=..., alpha=...)`` is the power-law kernel of Eq. (22), whose flux law
+#: is the time-fractional diffusion of Eq. (25), as :func:`memdiff.fit.compare` calls it. A kernel
+#: registered under one of these names comes first
+ALIASES = {"fractional": "power_law"}
 _entry_points_loaded = False
 
 
@@ -74,12 +79,19 @@ def available() -> list[str]:
 
 
 def get_class(name: str) -> type[MemoryKernel]:
-    """The kernel class registered as ``name``."""
+    """The kernel class registered as ``name``, or the one an alias of :data:`ALIASES` names.
+
+    >>> get_class("fractional").__name__
+    'PowerLaw'
+    """
     _load_entry_points()
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
-        raise ValueError(f"unknown kernel {name!r}; available: {', '.join(available())}") from None
+        pass
+    if isinstance(name, str) and ALIASES.get(name) in _REGISTRY:
+        return _REGISTRY[ALIASES[name]]
+    raise ValueError(f"unknown kernel {name!r}; available: {', '.join(available())}")
 
 
 def _keyword_parameters(cls) -> tuple[list, bool]:
