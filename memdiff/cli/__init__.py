@@ -171,15 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("solve", help="solve the memory-flux equation and write a NetCDF file",
                        description="Solve with any registered kernel; the result is a self-describing NetCDF file.")
-    s.add_argument("--kernel", help="registry name (see 'memdiff kernels')")
+    s.add_argument("--kernel", help="registry name, e.g. fickian, jeffreys, fractional (see 'memdiff kernels')")
     s.add_argument("--param", type=_solve.param, action="append", metavar="NAME=VALUE", help="kernel parameter, repeatable")
     s.add_argument("--bed", type=_solve.bed, metavar="LAW:NAME=VALUE,...", help=_solve.BED_HELP)
-    s.add_argument("--t-final", type=float)
+    s.add_argument("--t-final", type=float, help="the final time (a new run needs it)")
     steps = s.add_mutually_exclusive_group()
-    steps.add_argument("--dt", type=float)
-    steps.add_argument("--n-steps", type=int)
+    steps.add_argument("--dt", type=float, help="uniform step (or --n-steps)")
+    steps.add_argument("--n-steps", type=int, help="number of steps (or --dt); with --grading, "
+                       "of a graded grid")
     s.add_argument("--grading", type=float, help="t_j = T (j/N)^r with --n-steps (default 1: uniform)")
-    s.add_argument("--n-cells", type=int)
+    s.add_argument("--n-cells", type=int, help="finite-volume cells on [-L, L]")
     s.add_argument("--L", type=float, help="half-length (default 1)")
     s.add_argument("--ic", choices=("pulse", "gaussian"), help="unit-area band (default; its cell averages) or Gaussian "
                    "(normalised on the grid): mass 1 on any grid")
