@@ -202,14 +202,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_solve.command)
 
     i = sub.add_parser("info", help="what is in a memdiff file", description="Describe a file written by 'memdiff solve'.")
-    i.add_argument("path", type=Path)
+    i.add_argument("path", type=Path, help="a file written by 'memdiff solve'")
     i.set_defaults(func=_files.info)
 
     m = sub.add_parser("msd", help="MSD, spreading, local exponent and a power-law fit from a file",
                        description="Table (or CSV) of the MSD (variance about the centroid), the spreading "
                        "(MSD - MSD at t = 0, the growth a tracer experiment measures) and the local exponent "
                        "of the spreading; with --fit, a power law fitted over a window.")
-    m.add_argument("path", type=Path)
+    m.add_argument("path", type=Path, help="a file written by 'memdiff solve'")
     m.add_argument("--fit", type=float, nargs=2, metavar=("T1", "T2"),
                    help="fit QUANTITY ~ t^gamma over T1 <= t <= T2 (at least 3 saved times)")
     m.add_argument("--quantity", choices=("spreading", "msd"), default="spreading",
@@ -225,7 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
         "parameter alpha2 of the displacements with their joint covariance, fit each model to both, rank the "
         "models by BIC and test each for adequacy. Exits with 0 whether or not a model is adequate: the verdict "
         "says which.")
-    fit.add_argument("path", type=Path, metavar="TRACKS.csv")
+    fit.add_argument("path", type=Path, metavar="TRACKS.csv", help="one row per sighting: grain id, time, position")
     fit.add_argument("--columns", type=_fit.names(("GRAIN", "T", "Z")), default=("grain", "t", "z"),
                      metavar="GRAIN,T,Z", help="the header names of the grain id, time and position columns "
                      "(default grain,t,z)")
