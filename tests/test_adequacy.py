@@ -118,6 +118,55 @@ def test_gaussian_anomalous_data_none_adequate_without_its_model(process):
     assert msd_only.adequate == ("fractional",) and "cannot be told apart" in msd_only.verdict
 
 
+FICKIAN_CLAUSE = "is within 2σ of 1, where"
+
+
+def _with_alpha(c, model, alpha, se):
+    """``c`` with ``model`` first, its alpha and standard error replaced (the rule, not the fit)."""
+    import dataclasses
+
+    from memdiff.fit import Comparison
+
+    r = c[model]
+    r = dataclasses.replace(r, params={**r.params, "alpha": alpha}, stderr={**r.stderr, "alpha": se})
+    rest = tuple(x for x in c.results if x.model != model)
+    return Comparison(results=(r, *rest), criterion=c.criterion, delta=c.delta, weights=c.weights, alpha=c.alpha)
+
+
+def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
+    """Brownian grains: a power law in time (fractional, Gaussian anomalous) can win BIC with its
+    alpha at 1 within its error (docs/model-adequacy.md: 26 % of replicates). The verdict then says
+    that the data do not tell the spreading from Fickian, exactly when alpha is within 2 standard
+    errors of 1 and Fickian is adequate; never otherwise."""
+    t = np.geomspace(0.01, 1.0, 10)
+    base = None
+    samples = [(seed, displacement_moments(brownian(1000, t, np.random.default_rng(seed)), covariance=True))
+               for seed in range(8)]
+    # grains that never leave the layer (k -> 0): Brownian too; seeds 4 and 7 are won by a power law at alpha ~ 1
+    samples += [(seed, particles.two_state(1000, D=1.0, k=1e-9, beta=1.0, t=t, L=math.inf, seed=seed,
+                                           mobile0=True).moments("all", covariance=True)) for seed in (4, 7)]
+    for seed, m in samples:
+        c = compare(t, m, observer="all", seed=seed)
+        if not c.adequate:  # a true model fails its 1 % test once in a hundred (seed 0 here: p = 0.007)
+            continue
+        chosen = c[c.adequate[0]]
+        expected = ("fickian" in c.adequate and chosen.model in ("fractional", "gaussian_anomalous")
+                    and abs(chosen.params["alpha"] - 1.0) <= 2.0 * chosen.stderr["alpha"])
+        assert (FICKIAN_CLAUSE in c.verdict) == expected, (seed, c.verdict)
+        if base is None and c.adequate[0] == "fickian":
+            base = c
+    assert base is not None
+    for model in ("gaussian_anomalous", "fractional"):
+        near = _with_alpha(base, model, 1.01, 0.02).verdict
+        assert near.startswith(f"{model} is adequate") and FICKIAN_CLAUSE in near, near
+        assert "alpha = 1.01 ± 0.02" in near
+        assert FICKIAN_CLAUSE not in _with_alpha(base, model, 0.9, 0.02).verdict  # 5σ from 1
+    # subdiffusive CTRW grains: fractional wins far from alpha = 1, and Fickian is not adequate
+    s = particles.ctrw(2000, alpha=0.5, D_alpha=1.0, t=T, L=math.inf, seed=4)
+    c = compare(T, s.moments(covariance=True), observer="all", seed=4)
+    assert "fickian" not in c.adequate and FICKIAN_CLAUSE not in c.verdict
+
+
 def test_two_state_grains_all_observed_joint_fit_recovers_jeffreys():
     """Every grain tracked: the MSD is 2 D_F t (Fickian's form), only alpha2 reveals the memory."""
     s = particles.two_state(4000, D=1.0, k=0.9, beta=1 / 3, t=T, L=math.inf, seed=2)

@@ -223,7 +223,10 @@ class Comparison:
     @property
     def verdict(self) -> str:
         """One plain sentence: the best adequate model with its weight, or that no candidate is
-        adequate, with the best one's p-value and the observable it misses by how many σ."""
+        adequate, with the best one's p-value and the observable it misses by how many σ. When the
+        best adequate model is a power law in time (fractional, Gaussian anomalous) whose α is within
+        2 standard errors of 1 and Fickian is adequate too, it adds that the data do not tell the
+        spreading from Fickian."""
         crit = self.criterion.upper()
         if not any(r.tested for r in self.results):
             return (f"Adequacy not tested (no sigma: the noise level was estimated from the residuals); "
@@ -238,6 +241,7 @@ class Comparison:
                 text += f"; the {crit}-best {self.best.model} is not adequate (p {_eq(self.best.p_text)})"
             if len(ok) > 1:
                 text += "; also adequate: " + ", ".join(ok[1:])
+            text += _reduces_to_fickian(r, ok)
             if r.kind == "msd" and _gaussian_twin(r.model):
                 text += ("; from the MSD alone fractional and Gaussian anomalous spreading (MSD ∝ t^α, α₂ = 0) "
                          "cannot be told apart: fit the moments (fit_moments) to see α₂")
@@ -268,6 +272,21 @@ class Comparison:
         lines.append(f"(adequate: p >= {self.alpha:g})")
         lines.append(self.verdict)
         return "\n".join(lines)
+
+
+def _reduces_to_fickian(r: FitResult, adequate: tuple[str, ...]) -> str:
+    """A clause for the verdict when the chosen model is a power law in time whose fitted α is
+    within 2 standard errors of 1, where it is Fickian, and Fickian is adequate too: the extra
+    parameter is then not supported by the data, whatever the weights say (BIC among fits weighted
+    by their own errors over-rewards a nested model: the Brownian grains of docs/model-adequacy.md)."""
+    fickian = [m for m in adequate if m in ("fickian", "brownian")]
+    if not fickian or not _gaussian_twin(r.model) or "alpha" not in r.params or "alpha" in r.fixed:
+        return ""
+    alpha, se = r.params["alpha"], r.stderr.get("alpha", math.nan)
+    if not (math.isfinite(se) and se > 0.0 and abs(alpha - 1.0) <= 2.0 * se):
+        return ""
+    return (f"; but its alpha = {alpha:.3g} ± {se:.2g} is within 2σ of 1, where {r.model} is Fickian, also "
+            f"adequate: the data do not tell the spreading from Fickian")
 
 
 def _gaussian_twin(model: str) -> bool:
