@@ -193,6 +193,23 @@ def test_bootstrap_is_shared_between_models_and_reproducible():
     assert far.p_value == pytest.approx(1 / 200)
 
 
+def test_the_shared_resamples_are_keyed_by_the_data_not_by_the_array():
+    """The resamples every model of a comparison shares are looked up by the displacements' bytes: one
+    grain edited gives another key (the key was the array's id, its shape and a sum over every ~97th
+    grain, which an edited grain between those misses, and an id a new array can reuse); the same
+    bytes in a new array give the same key, so a comparison's models share them."""
+    from memdiff.fit.moments import data_key
+
+    d = brownian(1000, T, np.random.default_rng(3))
+    edited = d.copy()
+    edited[:, 3] *= 10.0  # a grain the old sampled sum skipped
+    assert data_key(edited) != data_key(d)
+    assert data_key(d.copy()) == data_key(d)
+    assert data_key(d.astype(np.float32)) != data_key(d)
+    step = max(1, d.shape[1] // 97)  # the old key's sample of grains: blind to the edit
+    assert np.nansum(edited[:, ::step]) == np.nansum(d[:, ::step])
+
+
 def test_linearised_bootstrap_refit_matches_a_real_refit():
     """The bootstrap linearises each refit at the fit: check against the nonlinear refit of a few
     recentred resamples (Jeffreys, mobile grains)."""

@@ -275,6 +275,16 @@ def _jacobian(mod, forward, fit):
 _RESAMPLES: dict = {}
 
 
+def data_key(d: np.ndarray) -> tuple:
+    """What the resamples of displacements ``d`` depend on: shape, dtype and every byte (a digest).
+    Not the array's ``id``: a new array can take a freed one's address, e.g. the same tracks with
+    one grain edited, in a loop."""
+    import hashlib
+
+    data = np.ascontiguousarray(d)
+    return d.shape, str(d.dtype), hashlib.blake2b(data.view(np.uint8).ravel(), digest_size=16).hexdigest()
+
+
 def _resamples(moments, sel, y, full, n_bootstrap, seed):
     """``(delta, scale, whiten)`` of the resamples of the grains: ``delta[b] = y*_b - y``, ``scale[b]`` the
     resample's own standard errors of the observables, and with ``full`` ``whiten[b]`` the inverse
@@ -283,7 +293,7 @@ def _resamples(moments, sel, y, full, n_bootstrap, seed):
     from ..analysis.displacements import resampled_moments
 
     d = np.asarray(moments.displacements)
-    key = (id(d), d.shape, float(np.nansum(d[:, :: max(1, d.shape[1] // 97)])), tuple(sel), full, n_bootstrap, seed)
+    key = (data_key(d), tuple(sel), full, n_bootstrap, seed)
     if key in _RESAMPLES:
         return _RESAMPLES[key]
     n = d.shape[1]
