@@ -121,16 +121,22 @@ def test_gaussian_anomalous_data_none_adequate_without_its_model(process):
 FICKIAN_CLAUSE = "is within 2σ of 1, where"
 
 
-def _with_alpha(c, model, alpha, se):
-    """``c`` with ``model`` first, its alpha and standard error replaced (the rule, not the fit)."""
+def _edited(c, model, **values):
+    """``c`` with ``model`` first and the given parameters' ``(value, standard error)`` replaced: the
+    verdict's rules on chosen numbers, not on a fit."""
     import dataclasses
 
     from memdiff.fit import Comparison
 
     r = c[model]
-    r = dataclasses.replace(r, params={**r.params, "alpha": alpha}, stderr={**r.stderr, "alpha": se})
+    r = dataclasses.replace(r, params={**r.params, **{n: v for n, (v, _) in values.items()}},
+                            stderr={**r.stderr, **{n: se for n, (_, se) in values.items()}})
     rest = tuple(x for x in c.results if x.model != model)
     return Comparison(results=(r, *rest), criterion=c.criterion, delta=c.delta, weights=c.weights, alpha=c.alpha)
+
+
+def _with_alpha(c, model, alpha, se):
+    return _edited(c, model, alpha=(alpha, se))
 
 
 def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
@@ -167,6 +173,23 @@ def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
     assert "fickian" not in c.adequate and FICKIAN_CLAUSE not in c.verdict
 
 
+UNDETERMINED = "these data do not determine its"
+
+
+def test_parameters_the_data_do_not_determine_are_named_in_the_verdict():
+    """A chosen model whose standard error exceeds a parameter's value (Jeffreys on Brownian grains:
+    any exchange rate fits an MSD without a bend; in the adequacy study k = 2.64 ± 3.8) is adequate,
+    but the verdict says which parameters the data leave open; well-determined ones are not named."""
+    x = brownian(1000, T, np.random.default_rng(2))
+    c = compare(T, displacement_moments(x, covariance=True), observer="all", seed=2)
+    assert "jeffreys" in c.adequate
+    loose = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74)).verdict
+    assert loose.startswith("jeffreys is adequate") and loose.endswith(f"; but {UNDETERMINED} k (2.64 ± 3.8).")
+    both = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, math.nan), beta=(0.0, 9.9)).verdict
+    assert f"{UNDETERMINED} k (2.64 ± nan), beta (0 ± 9.9)." in both
+    assert UNDETERMINED not in _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 0.5), beta=(4.85, 2.74)).verdict
+
+
 def test_two_state_grains_all_observed_joint_fit_recovers_jeffreys():
     """Every grain tracked: the MSD is 2 D_F t (Fickian's form), only alpha2 reveals the memory."""
     s = particles.two_state(4000, D=1.0, k=0.9, beta=1 / 3, t=T, L=math.inf, seed=2)
@@ -174,6 +197,7 @@ def test_two_state_grains_all_observed_joint_fit_recovers_jeffreys():
     c = compare(T, m, observer="all", seed=3)
     assert c.ranking[0] == "jeffreys" and c.adequate[0] == "jeffreys"
     assert "fickian" not in c.adequate
+    assert UNDETERMINED not in c.verdict  # D, k, beta within 4 s.e. below: determined
     r = c["jeffreys"]
     for name, true in (("D", 1.0), ("k", 0.9), ("beta", 1 / 3)):
         assert abs(r.params[name] - true) < 4 * r.stderr[name], (name, r.params[name], r.stderr[name])

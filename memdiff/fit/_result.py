@@ -226,7 +226,8 @@ class Comparison:
         adequate, with the best one's p-value and the observable it misses by how many σ. When the
         best adequate model is a power law in time (fractional, Gaussian anomalous) whose α is within
         2 standard errors of 1 and Fickian is adequate too, it adds that the data do not tell the
-        spreading from Fickian."""
+        spreading from Fickian; and it names the chosen model's parameters whose standard error exceeds
+        their value, which the data do not determine."""
         crit = self.criterion.upper()
         if not any(r.tested for r in self.results):
             return (f"Adequacy not tested (no sigma: the noise level was estimated from the residuals); "
@@ -241,7 +242,7 @@ class Comparison:
                 text += f"; the {crit}-best {self.best.model} is not adequate (p {_eq(self.best.p_text)})"
             if len(ok) > 1:
                 text += "; also adequate: " + ", ".join(ok[1:])
-            text += _reduces_to_fickian(r, ok)
+            text += _reduces_to_fickian(r, ok) + _undetermined(r)
             if r.kind == "msd" and _gaussian_twin(r.model):
                 text += ("; from the MSD alone fractional and Gaussian anomalous spreading (MSD ∝ t^α, α₂ = 0) "
                          "cannot be told apart: fit the moments (fit_moments) to see α₂")
@@ -287,6 +288,18 @@ def _reduces_to_fickian(r: FitResult, adequate: tuple[str, ...]) -> str:
         return ""
     return (f"; but its alpha = {alpha:.3g} ± {se:.2g} is within 2σ of 1, where {r.model} is Fickian, also "
             f"adequate: the data do not tell the spreading from Fickian")
+
+
+def _undetermined(r: FitResult) -> str:
+    """A clause for the verdict naming the chosen model's free parameters whose standard error exceeds
+    their value (or is not finite): the model fits, but the data do not fix those parameters (e.g.
+    Jeffreys on Brownian grains: any exchange rate k fits an MSD without a bend)."""
+    loose = [n for n in r.free if not (math.isfinite(r.stderr.get(n, math.nan))
+                                       and r.stderr[n] <= abs(r.params[n]))]
+    if not loose:
+        return ""
+    values = ", ".join(f"{n} ({r.params[n]:.3g} ± {r.stderr.get(n, math.nan):.2g})" for n in loose)
+    return f"; but these data do not determine its {values}"
 
 
 def _gaussian_twin(model: str) -> bool:
