@@ -157,7 +157,7 @@ def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
             continue
         chosen = c[c.adequate[0]]
         expected = ("fickian" in c.adequate and chosen.model in ("fractional", "gaussian_anomalous")
-                    and abs(chosen.params["alpha"] - 1.0) <= 2.0 * chosen.stderr["alpha"])
+                    and abs(chosen.params["alpha"] - 1.0) <= max(2.0 * chosen.stderr["alpha"], 1e-6))
         assert (FICKIAN_CLAUSE in c.verdict) == expected, (seed, c.verdict)
         if base is None and c.adequate[0] == "fickian":
             base = c
@@ -167,6 +167,7 @@ def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
         assert near.startswith(f"{model} is adequate") and FICKIAN_CLAUSE in near, near
         assert "alpha = 1.01 ± 0.02" in near
         assert FICKIAN_CLAUSE not in _with_alpha(base, model, 0.9, 0.02).verdict  # 5σ from 1
+        assert FICKIAN_CLAUSE in _with_alpha(base, model, 1.0, 0.0).verdict  # pinned at the bound alpha -> 1
     # subdiffusive CTRW grains: fractional wins far from alpha = 1, and Fickian is not adequate
     s = particles.ctrw(2000, alpha=0.5, D_alpha=1.0, t=T, L=math.inf, seed=4)
     c = compare(T, s.moments(covariance=True), observer="all", seed=4)

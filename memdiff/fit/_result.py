@@ -284,7 +284,8 @@ def _reduces_to_fickian(r: FitResult, adequate: tuple[str, ...]) -> str:
     if not fickian or not _gaussian_twin(r.model) or "alpha" not in r.params or "alpha" in r.fixed:
         return ""
     alpha, se = r.params["alpha"], r.stderr.get("alpha", math.nan)
-    if not (math.isfinite(se) and se > 0.0 and abs(alpha - 1.0) <= 2.0 * se):
+    # at the bound alpha -> 1 of the power-law kernel the fit reports alpha = 1 with no error: Fickian itself
+    if not (math.isfinite(se) and abs(alpha - 1.0) <= max(2.0 * se, 1e-6)):
         return ""
     return (f"; but its alpha = {alpha:.3g} ± {se:.2g} is within 2σ of 1, where {r.model} is Fickian, also "
             f"adequate: the data do not tell the spreading from Fickian")
