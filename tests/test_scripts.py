@@ -78,6 +78,17 @@ def test_model_adequacy_study_quick(tmp_path):
     assert sum(res["fbm"]["verdicts"].values()) == res["fbm"]["replicates"] == 3
 
 
+def test_verdict_clauses_quick(tmp_path):
+    r = _run(ROOT / "experiments" / "verdict_clauses.py", "--quick", "--jobs", "1", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "verdict_clauses.json").read_text())["summary"]
+    assert set(res) == {"brownian", "two_state_all"}
+    for row in res.values():
+        assert sum(row["verdicts"].values()) == row["replicates"] == 2
+    # true two-state grains: Jeffreys named, its parameters determined, no caveat
+    assert res["two_state_all"]["verdicts"] == {"jeffreys": 2} and res["two_state_all"]["its_model_without_caveat"] == 2
+
+
 def test_residence_time_study_quick(tmp_path):
     out = tmp_path / "residence.json"
     r = _run(ROOT / "experiments" / "residence_times.py", "--quick", "--out", str(out), "--figure-dir", str(tmp_path))
