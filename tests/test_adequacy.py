@@ -12,7 +12,7 @@ from scipy import stats
 
 from memdiff import particles
 from memdiff.analysis import displacement_moments
-from memdiff.fit import CANDIDATES, MODELS, compare, fit_moments, fit_msd
+from memdiff.fit import CANDIDATES, MODELS, Caveats, compare, fit_moments, fit_msd
 
 T = np.geomspace(0.1, 10.0, 8)
 
@@ -166,6 +166,7 @@ def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
         near = _with_alpha(base, model, 1.01, 0.02).verdict
         assert near.startswith(f"{model} is adequate") and FICKIAN_CLAUSE in near, near
         assert "alpha = 1.01 ± 0.02" in near
+        assert _with_alpha(base, model, 1.01, 0.02).caveats == Caveats(model, True, ())
         assert FICKIAN_CLAUSE not in _with_alpha(base, model, 0.9, 0.02).verdict  # 5σ from 1
         assert FICKIAN_CLAUSE in _with_alpha(base, model, 1.0, 0.0).verdict  # pinned at the bound alpha -> 1
     # subdiffusive CTRW grains: fractional wins far from alpha = 1, and Fickian is not adequate
@@ -186,9 +187,11 @@ def test_parameters_the_data_do_not_determine_are_named_in_the_verdict():
     assert "jeffreys" in c.adequate
     loose = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74)).verdict
     assert loose.startswith("jeffreys is adequate") and loose.endswith(f"; but {UNDETERMINED} k (2.64 ± 3.8).")
+    assert _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74)).caveats == Caveats("jeffreys", False, ("k",))
     both = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, math.nan), beta=(0.0, 9.9)).verdict
     assert f"{UNDETERMINED} k (2.64 ± nan), beta (0 ± 9.9)." in both
     assert UNDETERMINED not in _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 0.5), beta=(4.85, 2.74)).verdict
+    assert c.caveats.model == c.adequate[0]
 
 
 def test_two_state_grains_all_observed_joint_fit_recovers_jeffreys():

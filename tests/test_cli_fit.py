@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import memdiff
-from memdiff import cli
+from memdiff import cli, particles
 from memdiff.cli import _fit
 from memdiff.fit import compare
 from memdiff.tracks import read_tracks, write_tracks
@@ -106,6 +106,7 @@ def test_fbm_json_says_no_paper_model_is_adequate_as_the_library_does(files):
                         "adequate", "verdict", "ranking", "seed", "grains"}
     assert out["observer"] == "mobile" and out["units"] == {"length": "m", "time": "s"} and out["grains"] == 3000
     assert out["verdict"].startswith("No candidate model is adequate: the best by BIC, ") and out["adequate"] == []
+    assert out["caveats"] == {"model": None, "fickian_within_errors": False, "undetermined": []}
     assert set(out["models"]) == set(models) and sorted(out["ranking"]) == sorted(models)
     for fit in out["models"].values():
         assert set(fit) >= {"params", "stderr", "chi2", "dof", "p_value", "p_method", "bic", "weight", "adequate"}
@@ -127,6 +128,23 @@ def test_fbm_json_says_no_paper_model_is_adequate_as_the_library_does(files):
         assert got["p_value"] == fit.p_value and got["dof"] == fit.dof
         assert got["params"] == pytest.approx(dict(fit.params), rel=1e-12)
         assert got["stderr"] == pytest.approx(dict(fit.stderr), rel=1e-12)
+
+
+def test_json_caveats_are_the_verdicts(tmp_path):
+    """Brownian grains (never leaving the layer) whose best adequate model is a power law at alpha ~ 1:
+    the JSON's caveats are the library's, and the verdict says what they say."""
+    t = np.geomspace(0.01, 1.0, 10)
+    s = particles.two_state(1000, D=1.0, k=1e-9, beta=1.0, t=t, L=math.inf, seed=7, mobile0=True)
+    path = write_tracks(tmp_path / "brownian.csv", t, s.x, s.x0)
+    r = run_here("fit", path, "--observer", "all", "--seed", "7", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    tracks = read_tracks(path)
+    ref = compare(tracks.t, tracks.moments(covariance=True), observer="all", seed=7).caveats
+    assert out["caveats"] == {"model": ref.model, "fickian_within_errors": ref.fickian_within_errors,
+                              "undetermined": list(ref.undetermined)}
+    assert out["caveats"]["model"] == out["adequate"][0]
+    assert ("the data do not tell the spreading from Fickian" in out["verdict"]) == ref.fickian_within_errors
 
 
 def test_the_fits_warnings_are_one_line_each_on_stderr_and_json_stays_clean(tmp_path):

@@ -99,6 +99,9 @@ def _fit_report(tracks, moments, comparison, args, seed) -> dict:
         "units": {"length": args.units[0], "time": args.units[1]}, "criterion": comparison.criterion,
         "alpha": comparison.alpha, "seed": seed, "ranking": list(comparison.ranking), "models": models,
         "adequate": list(comparison.adequate), "verdict": comparison.verdict,
+        "caveats": {"model": comparison.caveats.model,
+                    "fickian_within_errors": comparison.caveats.fickian_within_errors,
+                    "undetermined": list(comparison.caveats.undetermined)},
     }
 
 

@@ -15,11 +15,11 @@ kernel whose class declares its parameters (dataclass fields, bounds in ``parame
 """
 
 from ._models import CANDIDATES, MODELS
-from ._result import CRITERIA, Comparison, FitResult
+from ._result import CRITERIA, Caveats, Comparison, FitResult
 from .compare import compare
 from .moments import fit_moments
 from .msd import fit_msd
 from .profiles import fit_profiles
 
-__all__ = ["CANDIDATES", "CRITERIA", "MODELS", "Comparison", "FitResult", "compare", "fit_moments", "fit_msd",
-           "fit_profiles"]
+__all__ = ["CANDIDATES", "CRITERIA", "MODELS", "Caveats", "Comparison", "FitResult", "compare", "fit_moments",
+           "fit_msd", "fit_profiles"]

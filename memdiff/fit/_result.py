@@ -182,6 +182,28 @@ def information(loglike: float, k: int, n: int) -> tuple[float, float, float]:
 
 
 @dataclass(frozen=True)
+class Caveats:
+    """What :attr:`Comparison.verdict` adds about the model it names, for programs.
+
+    Attributes
+    ----------
+    model : str or None
+        The model the verdict names (the best adequate one), None when no model is adequate.
+    fickian_within_errors : bool
+        It is a power law in time (fractional, Gaussian anomalous) whose α is within 2 standard
+        errors of 1 (or at the bound α = 1), where it is Fickian, and Fickian is adequate too: the
+        data do not tell the spreading from Fickian.
+    undetermined : tuple of str
+        Its free parameters whose standard error exceeds their value (or is not finite): the data do
+        not determine them.
+    """
+
+    model: str | None
+    fickian_within_errors: bool
+    undetermined: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Comparison:
     """Fits ranked by an information criterion, best first, each tested for adequacy.
 
@@ -221,6 +243,15 @@ class Comparison:
         return tuple(r.model for r in self.results if r.tested and r.p_value >= self.alpha)
 
     @property
+    def caveats(self) -> Caveats:
+        """What the verdict says about the model it names beyond its adequacy: :class:`Caveats`."""
+        ok = self.adequate
+        if not ok:
+            return Caveats(model=None, fickian_within_errors=False, undetermined=())
+        r = self[ok[0]]
+        return Caveats(model=r.model, fickian_within_errors=_fickian_within_errors(r, ok), undetermined=_undetermined(r))
+
+    @property
     def verdict(self) -> str:
         """One plain sentence: the best adequate model with its weight, or that no candidate is
         adequate, with the best one's p-value and the observable it misses by how many σ. When the
@@ -242,7 +273,14 @@ class Comparison:
                 text += f"; the {crit}-best {self.best.model} is not adequate (p {_eq(self.best.p_text)})"
             if len(ok) > 1:
                 text += "; also adequate: " + ", ".join(ok[1:])
-            text += _reduces_to_fickian(r, ok) + _undetermined(r)
+            caveats = self.caveats
+            if caveats.fickian_within_errors:
+                alpha, se = r.params["alpha"], r.stderr["alpha"]
+                text += (f"; but its alpha = {alpha:.3g} ± {se:.2g} is within 2σ of 1, where {r.model} is Fickian, "
+                         "also adequate: the data do not tell the spreading from Fickian")
+            if caveats.undetermined:
+                text += "; but these data do not determine its " + ", ".join(
+                    f"{n} ({r.params[n]:.3g} ± {r.stderr.get(n, math.nan):.2g})" for n in caveats.undetermined)
             if r.kind == "msd" and _gaussian_twin(r.model):
                 text += ("; from the MSD alone fractional and Gaussian anomalous spreading (MSD ∝ t^α, α₂ = 0) "
                          "cannot be told apart: fit the moments (fit_moments) to see α₂")
@@ -275,32 +313,26 @@ class Comparison:
         return "\n".join(lines)
 
 
-def _reduces_to_fickian(r: FitResult, adequate: tuple[str, ...]) -> str:
-    """A clause for the verdict when the chosen model is a power law in time whose fitted α is
-    within 2 standard errors of 1, where it is Fickian, and Fickian is adequate too: the extra
-    parameter is then not supported by the data, whatever the weights say (BIC among fits weighted
-    by their own errors over-rewards a nested model: the Brownian grains of docs/model-adequacy.md)."""
-    fickian = [m for m in adequate if m in ("fickian", "brownian")]
-    if not fickian or not _gaussian_twin(r.model) or "alpha" not in r.params or "alpha" in r.fixed:
-        return ""
+def _fickian_within_errors(r: FitResult, adequate: tuple[str, ...]) -> bool:
+    """Whether the chosen model is a power law in time whose fitted α is within 2 standard errors of
+    1, where it is Fickian, with Fickian adequate too: the extra parameter is then not supported by
+    the data, whatever the weights say (BIC among fits weighted by their own errors over-rewards a
+    nested model: the Brownian grains of docs/model-adequacy.md)."""
+    if not any(m in ("fickian", "brownian") for m in adequate):
+        return False
+    if not _gaussian_twin(r.model) or "alpha" not in r.params or "alpha" in r.fixed:
+        return False
     alpha, se = r.params["alpha"], r.stderr.get("alpha", math.nan)
     # at the bound alpha -> 1 of the power-law kernel the fit reports alpha = 1 with no error: Fickian itself
-    if not (math.isfinite(se) and abs(alpha - 1.0) <= max(2.0 * se, 1e-6)):
-        return ""
-    return (f"; but its alpha = {alpha:.3g} ± {se:.2g} is within 2σ of 1, where {r.model} is Fickian, also "
-            f"adequate: the data do not tell the spreading from Fickian")
+    return math.isfinite(se) and abs(alpha - 1.0) <= max(2.0 * se, 1e-6)
 
 
-def _undetermined(r: FitResult) -> str:
-    """A clause for the verdict naming the chosen model's free parameters whose standard error exceeds
-    their value (or is not finite): the model fits, but the data do not fix those parameters (e.g.
-    Jeffreys on Brownian grains: any exchange rate k fits an MSD without a bend)."""
-    loose = [n for n in r.free if not (math.isfinite(r.stderr.get(n, math.nan))
-                                       and r.stderr[n] <= abs(r.params[n]))]
-    if not loose:
-        return ""
-    values = ", ".join(f"{n} ({r.params[n]:.3g} ± {r.stderr.get(n, math.nan):.2g})" for n in loose)
-    return f"; but these data do not determine its {values}"
+def _undetermined(r: FitResult) -> tuple[str, ...]:
+    """The chosen model's free parameters whose standard error exceeds their value (or is not
+    finite): the model fits, but the data do not fix them (e.g. Jeffreys on Brownian grains: any
+    exchange rate k fits an MSD without a bend)."""
+    return tuple(n for n in r.free if not (math.isfinite(r.stderr.get(n, math.nan))
+                                           and r.stderr[n] <= abs(r.params[n])))
 
 
 def _gaussian_twin(model: str) -> bool:
