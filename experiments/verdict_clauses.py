@@ -38,11 +38,12 @@ from bench_solver import machine  # noqa: E402
 from memdiff.fit import CANDIDATES, compare  # noqa: E402
 
 N_GRAINS, DECADES = 1000, 2.0
-CLAUSES = {"fickian_within_2_sigma": "within 2σ of 1", "undetermined": "these data do not determine"}
+CLAUSES = ("fickian_within_errors", "undetermined")  # the fields of memdiff.fit.Caveats
 
 
 def one(job):
-    """The verdict of one replicate of the study's main case: the model it names and its caveats."""
+    """The verdict of one replicate of the study's main case: the model it names and its caveats
+    (``Comparison.caveats``)."""
     truth, rep = job
     t = study.window(DECADES)
     m = study.observe(truth, N_GRAINS, t, [list(study.TRUTHS).index(truth), N_GRAINS, int(10 * DECADES), rep])
@@ -51,7 +52,7 @@ def one(job):
         c = compare(t, m, models=CANDIDATES, observer=study.OBSERVER.get(truth, "mobile"), seed=rep,
                     alpha=study.ALPHA_LEVEL)
     named = c.adequate[0] if c.adequate else "none"
-    return truth, rep, named, {k: text in c.verdict for k, text in CLAUSES.items()}, c.verdict
+    return truth, rep, named, {k: bool(getattr(c.caveats, k)) for k in CLAUSES}, c.verdict
 
 
 def summarise(records):
