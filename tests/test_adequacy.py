@@ -192,6 +192,10 @@ def test_parameters_the_data_do_not_determine_are_named_in_the_verdict():
     assert f"{UNDETERMINED} k (2.64 ± nan), beta (0 ± 9.9)." in both
     assert UNDETERMINED not in _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 0.5), beta=(4.85, 2.74)).verdict
     assert c.caveats.model == c.adequate[0]
+    edited = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, math.inf))
+    assert edited["jeffreys"].undetermined == ("k", "beta")
+    printed = str(edited["jeffreys"]).splitlines()
+    assert [line.split("=")[0].strip() for line in printed if "(not determined by the data)" in line] == ["k", "beta"]
 
 
 def test_two_state_grains_all_observed_joint_fit_recovers_jeffreys():

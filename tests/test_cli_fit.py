@@ -145,6 +145,21 @@ def test_json_caveats_are_the_verdicts(tmp_path):
                               "undetermined": list(ref.undetermined)}
     assert out["caveats"]["model"] == out["adequate"][0]
     assert ("the data do not tell the spreading from Fickian" in out["verdict"]) == ref.fickian_within_errors
+    # every model's undetermined parameters: in the JSON as in the library, flagged in the text
+    library = compare(tracks.t, tracks.moments(covariance=True), observer="all", seed=7)
+    assert {m: out["models"][m]["undetermined"] for m in out["models"]} == {
+        r.model: list(r.undetermined) for r in library.results}
+    assert any(out["models"][m]["undetermined"] for m in out["models"])  # Jeffreys: k unbounded on Brownian grains
+    text = run_here("fit", path, "--observer", "all", "--seed", "7").stdout.split("parameters, +- standard error:")[1]
+    checked, model = 0, None
+    for line in text.strip("\n").splitlines():
+        if not line.startswith("    "):  # "  jeffreys (adequate):"
+            model = line.strip().split(" (", 1)[0]
+            continue
+        name = line.split("=")[0].strip()
+        assert ("(not determined by these data)" in line) == (name in out["models"][model]["undetermined"]), line
+        checked += 1
+    assert checked == sum(len(m["params"]) for m in out["models"].values())
 
 
 def test_the_fits_warnings_are_one_line_each_on_stderr_and_json_stays_clean(tmp_path):

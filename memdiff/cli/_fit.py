@@ -90,7 +90,7 @@ def _fit_report(tracks, moments, comparison, args, seed) -> dict:
             "chi2": r.chi2, "dof": r.dof, "p_value": r.p_value, "p_resolution": r.p_resolution,
             "p_method": r.p_method, "bic": r.bic,
             "delta": float(delta), "weight": float(weight), "adequate": r.model in adequate,
-            "converged": bool(r.success),
+            "converged": bool(r.success), "undetermined": list(r.undetermined),
         }
     return {
         "file": str(args.path), "columns": dict(zip(("grain", "t", "z"), args.columns)), "grains": tracks.n_grains,
@@ -161,5 +161,7 @@ def command(args: argparse.Namespace) -> int:
         for p, value in model["params"].items():
             unit = model["units"][p]
             tail = "" if unit is None else f"  {unit}" if unit else "  (dimensionless)"
+            if p in model["undetermined"]:
+                tail += "  (not determined by these data)"
             print(f"    {p:<{width}s} = {value:.6g} +- {model['stderr'][p]:.2g}{tail}")
     return 0

@@ -115,6 +115,14 @@ class FitResult:
         """Whether the fit was tested for adequacy (a finite ``p_value``)."""
         return math.isfinite(self.p_value)
 
+    @property
+    def undetermined(self) -> tuple[str, ...]:
+        """The free parameters whose standard error exceeds their value (or is not finite): the model
+        may fit, but the data do not fix them (e.g. Jeffreys on Brownian grains: any exchange rate k
+        fits an MSD without a bend)."""
+        return tuple(n for n in self.free if not (math.isfinite(self.stderr.get(n, math.nan))
+                                                  and self.stderr[n] <= abs(self.params[n])))
+
     def worst(self) -> tuple[str, float]:
         """The data point the fit misses most, and by how many marginal standard errors (signed:
         data above the model is positive)."""
@@ -157,6 +165,8 @@ class FitResult:
             rows.append(f"  chi2 = {self.chi2:.4g} on {self.dof} dof, p {_eq(self.p_text)} ({self.p_method})")
         for n, v in self.params.items():
             tag = "  (fixed)" if n in self.fixed else f" ± {self.stderr[n]:.3g}"
+            if n in self.undetermined:
+                tag += "  (not determined by the data)"
             rows.append(f"  {n:>8} = {v:.6g}{tag}")
         return "\n".join(rows)
 
@@ -249,7 +259,7 @@ class Comparison:
         if not ok:
             return Caveats(model=None, fickian_within_errors=False, undetermined=())
         r = self[ok[0]]
-        return Caveats(model=r.model, fickian_within_errors=_fickian_within_errors(r, ok), undetermined=_undetermined(r))
+        return Caveats(model=r.model, fickian_within_errors=_fickian_within_errors(r, ok), undetermined=r.undetermined)
 
     @property
     def verdict(self) -> str:
@@ -325,14 +335,6 @@ def _fickian_within_errors(r: FitResult, adequate: tuple[str, ...]) -> bool:
     alpha, se = r.params["alpha"], r.stderr.get("alpha", math.nan)
     # at the bound alpha -> 1 of the power-law kernel the fit reports alpha = 1 with no error: Fickian itself
     return math.isfinite(se) and abs(alpha - 1.0) <= max(2.0 * se, 1e-6)
-
-
-def _undetermined(r: FitResult) -> tuple[str, ...]:
-    """The chosen model's free parameters whose standard error exceeds their value (or is not
-    finite): the model fits, but the data do not fix them (e.g. Jeffreys on Brownian grains: any
-    exchange rate k fits an MSD without a bend)."""
-    return tuple(n for n in r.free if not (math.isfinite(r.stderr.get(n, math.nan))
-                                           and r.stderr[n] <= abs(r.params[n])))
 
 
 def _gaussian_twin(model: str) -> bool:
