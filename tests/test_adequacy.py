@@ -163,10 +163,9 @@ def test_a_power_law_within_2_sigma_of_fickian_is_said_to_be_fickian():
             base = c
     assert base is not None
     for model in ("gaussian_anomalous", "fractional"):
-        near = _with_alpha(base, model, 1.01, 0.02).verdict
-        assert near.startswith(f"{model} is adequate") and FICKIAN_CLAUSE in near, near
-        assert "alpha = 1.01 ± 0.02" in near
-        assert _with_alpha(base, model, 1.01, 0.02).caveats == Caveats(model, True, ())
+        near = _with_alpha(base, model, 1.01, 0.02)
+        assert near.verdict.startswith(f"{model} is adequate") and FICKIAN_CLAUSE in near.verdict, near.verdict
+        assert "alpha = 1.01 ± 0.02" in near.verdict and near.caveats == Caveats(model, True, ())
         assert FICKIAN_CLAUSE not in _with_alpha(base, model, 0.9, 0.02).verdict  # 5σ from 1
         assert FICKIAN_CLAUSE in _with_alpha(base, model, 1.0, 0.0).verdict  # pinned at the bound alpha -> 1
     # subdiffusive CTRW grains: fractional wins far from alpha = 1, and Fickian is not adequate
@@ -185,9 +184,10 @@ def test_parameters_the_data_do_not_determine_are_named_in_the_verdict():
     x = brownian(1000, T, np.random.default_rng(2))
     c = compare(T, displacement_moments(x, covariance=True), observer="all", seed=2)
     assert "jeffreys" in c.adequate
-    loose = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74)).verdict
-    assert loose.startswith("jeffreys is adequate") and loose.endswith(f"; but {UNDETERMINED} k (2.64 ± 3.8).")
-    assert _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74)).caveats == Caveats("jeffreys", False, ("k",))
+    loose = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 3.83), beta=(4.85, 2.74))
+    assert loose.verdict.startswith("jeffreys is adequate")
+    assert loose.verdict.endswith(f"; but {UNDETERMINED} k (2.64 ± 3.8).")
+    assert loose.caveats == Caveats("jeffreys", False, ("k",))
     both = _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, math.nan), beta=(0.0, 9.9)).verdict
     assert f"{UNDETERMINED} k (2.64 ± nan), beta (0 ± 9.9)." in both
     assert UNDETERMINED not in _edited(c, "jeffreys", D=(1.1, 0.1), k=(2.64, 0.5), beta=(4.85, 2.74)).verdict
@@ -230,7 +230,7 @@ def test_the_shared_resamples_are_keyed_by_the_data_not_by_the_array():
     grain edited gives another key (the key was the array's id, its shape and a sum over every ~97th
     grain, which an edited grain between those misses, and an id a new array can reuse); the same
     bytes in a new array give the same key, so a comparison's models share them."""
-    from memdiff.fit.moments import data_key
+    from memdiff.fit.moments import _data_key as data_key
 
     d = brownian(1000, T, np.random.default_rng(3))
     edited = d.copy()

@@ -241,8 +241,12 @@ def test_kernel_fractional_is_the_power_law_kernel_and_is_listed(tmp_path):
     a, b = memdiff.load(tmp_path / "fractional.nc"), memdiff.load(tmp_path / "power_law.nc")
     assert a.kernel == b.kernel == kernels.PowerLaw(D_alpha=1.0, alpha=0.6)
     np.testing.assert_array_equal(a.c, b.c)
-    listing = run_here("kernels").stdout
-    assert "also named: fractional (--kernel fractional)" in listing.split("power_law", 1)[1].split("\n\n")[0]
+    entries, name = {}, None  # each kernel's lines: its own, then the indented ones below it
+    for line in run_here("kernels").stdout.splitlines():
+        name = line.split()[0] if not line.startswith(" ") else name
+        entries.setdefault(name, []).append(line.strip())
+    assert [n for n, lines in entries.items() if any(s.startswith("also named:") for s in lines)] == ["power_law"]
+    assert "also named: fractional (--kernel fractional)" in entries["power_law"]
 
 
 def test_a_new_run_needs_out_and_resume_needs_only_the_checkpoint(tmp_path):

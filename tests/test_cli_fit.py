@@ -140,13 +140,13 @@ def test_json_caveats_are_the_verdicts(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     tracks = read_tracks(path)
-    ref = compare(tracks.t, tracks.moments(covariance=True), observer="all", seed=7).caveats
+    library = compare(tracks.t, tracks.moments(covariance=True), observer="all", seed=7)
+    ref = library.caveats
     assert out["caveats"] == {"model": ref.model, "fickian_within_errors": ref.fickian_within_errors,
                               "undetermined": list(ref.undetermined)}
     assert out["caveats"]["model"] == out["adequate"][0]
     assert ("the data do not tell the spreading from Fickian" in out["verdict"]) == ref.fickian_within_errors
     # every model's undetermined parameters: in the JSON as in the library, flagged in the text
-    library = compare(tracks.t, tracks.moments(covariance=True), observer="all", seed=7)
     assert {m: out["models"][m]["undetermined"] for m in out["models"]} == {
         r.model: list(r.undetermined) for r in library.results}
     assert any(out["models"][m]["undetermined"] for m in out["models"])  # Jeffreys: k unbounded on Brownian grains

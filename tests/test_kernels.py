@@ -40,18 +40,9 @@ def test_the_papers_word_fractional_names_the_power_law_kernel():
     with pytest.raises(TypeError, match="^kernel 'fractional' needs parameters D_alpha, alpha"):
         kernels.get("fractional", D=1.0)
 
-    @dataclass(frozen=True, repr=False)
-    class Mine(MemoryKernel):
-        name = "fractional"
-        D: float = 1.0
-
-        @property
-        def local_diffusivity(self):
-            return self.D
-
-    kernels.register(Mine)
+    kernels.register(kernels.Fickian, name="fractional")
     try:
-        assert kernels.get_class("fractional") is Mine
+        assert kernels.get_class("fractional") is kernels.Fickian
     finally:
         kernels.unregister("fractional")
     assert kernels.get_class("fractional") is kernels.PowerLaw

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import kernels
 from ..kernels import MemoryKernel
+from ..kernels.registry import ALIASES as KERNEL_ALIASES
 from ..params import TumblerParameters
 
 #: the three models of the paper, by the names the fitting functions accept
@@ -19,8 +20,10 @@ MODELS = ("fickian", "jeffreys", "fractional")
 #: anomalous spreading (MSD ∝ t^alpha with alpha2 = 0: scaled or fractional Brownian motion), which
 #: the MSD alone cannot tell from fractional diffusion
 CANDIDATES = MODELS + ("gaussian_anomalous",)
-_ALIASES = {"fractional": "power_law", "brownian": "fickian", "two_state": "jeffreys", "ctrw": "power_law",
-            "sbm": "gaussian_anomalous", "fbm": "gaussian_anomalous"}
+#: model names the fits accept beside the registry's: its aliases (``fractional``) and the grain models
+#: whose densities the kernels describe
+ALIASES = {**KERNEL_ALIASES, "brownian": "fickian", "two_state": "jeffreys", "ctrw": "power_law",
+           "sbm": "gaussian_anomalous", "fbm": "gaussian_anomalous"}
 
 
 @dataclass(frozen=True)
@@ -50,7 +53,7 @@ def resolve(model, p0=None) -> Model:
     elif isinstance(model, type) and issubclass(model, MemoryKernel):
         cls, name = model, model.name or model.__name__
     elif isinstance(model, str):
-        key = _ALIASES.get(model, model)
+        key = ALIASES.get(model, model)
         if key not in kernels.available():
             raise ValueError(f"model must be one of {', '.join(MODELS)} or a registered kernel "
                              f"({', '.join(kernels.available())}), got {model!r}")

@@ -11,6 +11,7 @@ from typing import Mapping
 import numpy as np
 
 from ..kernels import MemoryKernel
+from ._models import ALIASES
 
 CRITERIA = ("bic", "aic", "aicc")
 
@@ -163,9 +164,10 @@ class FitResult:
                 f"AIC {self.aic:.2f}, BIC {self.bic:.2f}"]
         if self.tested:
             rows.append(f"  chi2 = {self.chi2:.4g} on {self.dof} dof, p {_eq(self.p_text)} ({self.p_method})")
+        undetermined = self.undetermined
         for n, v in self.params.items():
             tag = "  (fixed)" if n in self.fixed else f" ± {self.stderr[n]:.3g}"
-            if n in self.undetermined:
+            if n in undetermined:
                 tag += "  (not determined by the data)"
             rows.append(f"  {n:>8} = {v:.6g}{tag}")
         return "\n".join(rows)
@@ -328,7 +330,7 @@ def _fickian_within_errors(r: FitResult, adequate: tuple[str, ...]) -> bool:
     1, where it is Fickian, with Fickian adequate too: the extra parameter is then not supported by
     the data, whatever the weights say (BIC among fits weighted by their own errors over-rewards a
     nested model: the Brownian grains of docs/model-adequacy.md)."""
-    if not any(m in ("fickian", "brownian") for m in adequate):
+    if not any(ALIASES.get(m, m) == "fickian" for m in adequate):
         return False
     if not _gaussian_twin(r.model) or "alpha" not in r.params or "alpha" in r.fixed:
         return False
@@ -339,7 +341,7 @@ def _fickian_within_errors(r: FitResult, adequate: tuple[str, ...]) -> bool:
 
 def _gaussian_twin(model: str) -> bool:
     """Models whose MSD is a pure power law: fractional and Gaussian anomalous spreading."""
-    return model in ("fractional", "power_law", "ctrw", "gaussian_anomalous", "sbm", "fbm")
+    return ALIASES.get(model, model) in ("power_law", "gaussian_anomalous")
 
 
 def frozen_mapping(d: dict) -> Mapping[str, float]:

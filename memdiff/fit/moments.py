@@ -275,7 +275,7 @@ def _jacobian(mod, forward, fit):
 _RESAMPLES: dict = {}
 
 
-def data_key(d: np.ndarray) -> tuple:
+def _data_key(d: np.ndarray) -> tuple:
     """What the resamples of displacements ``d`` depend on: shape, dtype and every byte (a digest).
     Not the array's ``id``: a new array can take a freed one's address, e.g. the same tracks with
     one grain edited, in a loop."""
@@ -293,7 +293,7 @@ def _resamples(moments, sel, y, full, n_bootstrap, seed):
     from ..analysis.displacements import resampled_moments
 
     d = np.asarray(moments.displacements)
-    key = (data_key(d), tuple(sel), full, n_bootstrap, seed)
+    key = (_data_key(d), tuple(sel), full, n_bootstrap, seed)
     if key in _RESAMPLES:
         return _RESAMPLES[key]
     n = d.shape[1]
